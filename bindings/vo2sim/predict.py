@@ -34,7 +34,8 @@ from .optimize import CMAES, Bounds, CMAOptions, GAOptions, GeneticAlgorithm, Ge
 from .optimize.common import write_json_atomically
 from .task import DEFAULT_SETTINGS, QUADRICEPS
 
-__all__ = ["PredictSettings", "PRESETS", "predict", "run_trial", "vo2_from_rates", "load_vo2_conversion", "load_thigh_vo2_data",
+__all__ = ["PredictSettings", "PRESETS", "predict", "run_trial", "choose_start", "continuation_order",
+           "interpolate_parameters", "vo2_from_rates", "load_vo2_conversion", "load_thigh_vo2_data",
            "compare_results", "RESULTS_FORMAT"]
 
 RESULTS_FORMAT = "vo2sim.predict_results"
@@ -57,7 +58,8 @@ class PredictSettings:
     seed: int = 0
     num_cycles: int = DEFAULT_SETTINGS["num_cycles"]
     #: random (each trial its own) | typical (the built-in set) | continuation (the best, at this
-    #: load, of the typical set and the winners of the loads this run finished before it)
+    #: load, of the typical set, the winners of the loads this run finished before it and the
+    #: interpolation between the finished neighbours' winners; loads in continuation_order)
     start: str = "random"
     sigma0: float = 0.25                #: CMA-ES initial step (fraction of the range)
 
@@ -87,9 +89,9 @@ class PredictSettings:
             bad("seed", self.seed, "must be an integer >= 0")
 
 
-#: ``quick``: the README's main command, about 9 minutes on 2 cores; one CMA-ES trial per load (a
+#: ``quick``: the README's main command, about 8 minutes on 2 cores; one CMA-ES trial per load (a
 #: local search suits a good start) from the continuation start, for 45 generations of 14
-#: (CMA-ES's default population in 39 dimensions): measured, 3 of the 5 loads reach acceptable
+#: (CMA-ES's default population in 39 dimensions): measured, 4 of the 5 loads reach acceptable
 #: kinematics (docs/predict.md). ``paper``: the study's protocol, 10 random-start trials per load
 #: with the MATLAB-style GA at its defaults (population 200), 100 generations (days on 2 cores).
 PRESETS: Dict[str, PredictSettings] = {
@@ -166,12 +168,20 @@ def _bounds(n_muscles: int, T: float) -> Bounds:
 
 def choose_start(task, evaluate, s: PredictSettings, load: float,
                  winners: Sequence[Tuple[float, Sequence[float]]] = ()) -> Tuple[np.ndarray, dict]:
-    """The start of a ``continuation`` trial: the typical set and each earlier load's winner
-    ((load_W, 39 parameters)), evaluated at `load` with the trial's own cost; the cheapest (the
-    typical set on a tie). Returns its free parameters and a record of the choice."""
+    """The start of a ``continuation`` trial: the typical set, each earlier load's winner
+    ((load_W, 39 parameters)) and, where finished loads lie on both sides of `load`, the
+    interpolation between the nearest two (interpolate_parameters), all evaluated at `load` with
+    the trial's own cost; the cheapest (the first listed on a tie). Returns its free parameters
+    and a record of the choice."""
     quad = _quadriceps_indices(task)
     names = ["typical"] + [f"winner at {w:g} W" for w, _ in winners]
     full = [task.typical_parameters()] + [np.asarray(p, dtype=float) for _, p in winners]
+    below = [(w, p) for w, p in winners if w < load]
+    above = [(w, p) for w, p in winners if w > load]
+    if below and above:
+        (a, pa), (b, pb) = max(below, key=lambda wp: wp[0]), min(above, key=lambda wp: wp[0])
+        names.append(f"interpolated between the winners at {a:g} and {b:g} W")
+        full.append(interpolate_parameters(pa, pb, (load - a) / (b - a), task.period_s))
     X = np.array([_free_parameters(x, quad, s.quadriceps_only) for x in full])
     cost, extras = _Objective(evaluate, s, load, quad)(X)
     i = int(np.argmin(cost))
@@ -179,6 +189,52 @@ def choose_start(task, evaluate, s: PredictSettings, load: float,
     return X[i], {"chosen": names[i], "candidates": [
         {"start": n, "cost": float(c) if math.isfinite(c) else None,
          "movement_error_deg2s": float(e) if np.isfinite(e) else None} for n, c, e in zip(names, cost, err)]}
+
+
+def interpolate_parameters(pa: Sequence[float], pb: Sequence[float], w: float, T: float) -> np.ndarray:
+    """Pulse parameters (amplitude, phase, duration per muscle) a fraction w of the way from pa to
+    pb: amplitudes and durations linearly, phases along the shorter way round the cycle (a phase
+    is an onset time modulo T, in (-T/2, T/2]). Measured on the quick preset's winners (docs/predict.md):
+    halfway between the 0 and 23.5 W winners, the interpolation made the task at 11 W at once
+    (2.2 deg^2 s) where each winner alone missed it (61.9 and 30.7)."""
+    a = np.asarray(pa, dtype=float).reshape(-1, 3)
+    b = np.asarray(pb, dtype=float).reshape(-1, 3)
+    out = a + w * (b - a)
+    d = np.remainder(b[:, 1] - a[:, 1] + 0.5 * T, T) - 0.5 * T  # in [-T/2, T/2)
+    phase = a[:, 1] + w * d
+    out[:, 1] = 0.5 * T - np.remainder(0.5 * T - phase, T)      # wrapped into (-T/2, T/2]
+    out[:, 0] = np.clip(out[:, 0], 0.0, 1.0)
+    out[:, 2] = np.clip(out[:, 2], 0.0, T)
+    return out.ravel()
+
+
+def continuation_order(task, evaluate, s: PredictSettings) -> Tuple[List[int], dict]:
+    """The order in which a ``continuation`` run visits its loads (indices into s.loads_W), and
+    a record of it. First the load where the typical set's cost is lowest (the typical set is the
+    only start there), then the lowest and the highest load, then, repeatedly, the load nearest
+    the middle of the finished loads on either side of it, so that every later load can start
+    from the interpolation between its neighbours' winners (choose_start). Ties go to the
+    lower load."""
+    loads = list(s.loads_W)
+    quad = _quadriceps_indices(task)
+    x = _free_parameters(task.typical_parameters(), quad, s.quadriceps_only)
+    cost = [float(_Objective(evaluate, s, L, quad)(x[None, :])[0][0]) for L in loads]
+    key = lambda i: (loads[i], i)  # noqa: E731
+    first = min(range(len(loads)), key=lambda i: (cost[i], key(i)))
+    order = [first]
+    for i in (min(range(len(loads)), key=key), max(range(len(loads)), key=key)):
+        if i not in order:
+            order.append(i)
+    while len(order) < len(loads):
+        def centrality(i):
+            lo = max((loads[j] for j in order if loads[j] <= loads[i]), default=None)
+            hi = min((loads[j] for j in order if loads[j] >= loads[i]), default=None)
+            if lo is None or hi is None or hi == lo:
+                return (0.0, key(i))
+            return (abs(loads[i] - 0.5 * (lo + hi)) / (hi - lo), key(i))
+        order.append(min((i for i in range(len(loads)) if i not in order), key=centrality))
+    return order, {"order_W": [loads[i] for i in order],
+                   "typical_set_cost": [float(c) if math.isfinite(c) else None for c in cost]}
 
 
 def _quadriceps_indices(task) -> List[int]:
@@ -270,8 +326,12 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
     n_trials_total = len(settings.loads_W) * settings.trials
     t_start = time.perf_counter()
     done_trials = 0
-    loads = []
-    for li, load in enumerate(settings.loads_W):
+    order, continuation = list(range(len(settings.loads_W))), None
+    if settings.start == "continuation":
+        order, continuation = continuation_order(task, evaluate, settings)
+    by_index: Dict[int, dict] = {}
+    for pos, li in enumerate(order):
+        load = settings.loads_W[li]
         trials = []
         start_x, start = None, None  # a continuation start: chosen once per load, when first needed
         for ti in range(settings.trials):
@@ -284,20 +344,20 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
                 done_trials += 1
                 continue
 
-            def progress(rec: GenerationRecord, li=li, ti=ti, load=load):
+            def progress(rec: GenerationRecord, pos=pos, ti=ti, load=load):
                 err = rec.extras.get("movement_error_deg2s", np.array([np.nan]))
                 feasible = float(np.mean(err <= ERROR_LIMIT_DEG2S)) if err.size else 0.0
                 elapsed = time.perf_counter() - t_start
                 frac = (done_trials + min(1.0, rec.generation / max(1, settings.max_generations))) / n_trials_total
                 eta = elapsed / frac * (1 - frac) if frac > 0 else float("nan")
-                print(f"load {load:g} W ({li + 1}/{len(settings.loads_W)}), trial {ti + 1}/{settings.trials}, "
+                print(f"load {load:g} W ({pos + 1}/{len(settings.loads_W)}), trial {ti + 1}/{settings.trials}, "
                       f"generation {rec.generation}: best {_describe_cost(rec.best_cost, settings)}, "
                       f"feasible {100 * feasible:.0f} %, ETA {eta / 60:.1f} min (at most)", file=log, flush=True)
 
             t0 = time.perf_counter()
             if settings.start == "continuation" and start is None:
                 start_x, start = choose_start(task, evaluate, settings, load,
-                                              [(d["load_W"], d["parameters"]) for d in loads])
+                                              [(d["load_W"], d["parameters"]) for d in by_index.values()])
             res = run_trial(task, evaluate, settings, load, seed, base + ".json", resume, progress, start_x)
             trial = _trial_doc(task, settings, ti, seed, res, time.perf_counter() - t0)
             if start is not None:
@@ -305,10 +365,12 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
             write_json_atomically(done_path, trial)
             trials.append(trial)
             done_trials += 1
-        loads.append(_load_doc(task, settings, load, trials, conversion))
+        by_index[li] = _load_doc(task, settings, load, trials, conversion)
     doc = {"format": RESULTS_FORMAT, "format_version": 1, "vo2sim_version": _core.__version__,
            "settings": settings_doc, "vo2_conversion": conversion, "evaluator": "dask" if scheduler else "local",
-           "wall_time_s": time.perf_counter() - t_start, "loads": loads}
+           "wall_time_s": time.perf_counter() - t_start, "loads": [by_index[i] for i in range(len(settings.loads_W))]}
+    if continuation is not None:
+        doc["continuation"] = continuation
     write_json_atomically(os.path.join(out_dir, "results.json"), doc)
     if report:
         from .report import write_report

@@ -191,6 +191,88 @@ def test_a_continuation_start_is_the_cheapest_candidate_at_the_load(err, E, chos
     np.testing.assert_array_equal(x, [task.typical_parameters(), winners[0][1], winners[1][1]][chosen])
 
 
+class _LoadStub:
+    """An evaluator whose movement error depends only on the load (err_at[load]), recording
+    every set it is given."""
+
+    def __init__(self, err_at):
+        self.err_at, self.seen = err_at, []
+
+    def __call__(self, X, settings):
+        self.seen.append((settings["load_W"], np.array(X)))
+        return _StubEvaluator(np.full(len(X), self.err_at[settings["load_W"]]), np.full(len(X), 100.0))(X, settings)
+
+
+@pytest.mark.parametrize("loads,err_at,expected", [
+    # The typical set does best at 23.5 W: there first, then the extremes, then each middle:
+    # 35.5 W lies nearer the middle of 23.5-47 (0.25 W off) than 11 W does of 0-23.5 (0.75 W off).
+    ((0.0, 11.0, 23.5, 35.5, 47.0), {0.0: 207.0, 11.0: 36.0, 23.5: 12.7, 35.5: 28.0, 47.0: 50.0},
+     [23.5, 0.0, 47.0, 35.5, 11.0]),
+    # Best at an extreme: after both extremes, 23.5 W halves 0-47 exactly, then as above.
+    ((0.0, 11.0, 23.5, 35.5, 47.0), {0.0: 3.0, 11.0: 36.0, 23.5: 12.7, 35.5: 28.0, 47.0: 50.0},
+     [0.0, 47.0, 23.5, 35.5, 11.0]),
+    # The sensitivity loads, in any order given; a tie goes to the lower load.
+    ((23.5, 0.0, 11.0), {0.0: 20.0, 11.0: 36.0, 23.5: 12.7}, [23.5, 0.0, 11.0]),
+    ((0.0, 11.0, 23.5), {0.0: 12.7, 11.0: 12.7, 23.5: 12.7}, [0.0, 23.5, 11.0]),
+    ((23.5,), {23.5: 12.7}, [23.5]),
+])
+def test_continuation_visits_the_typical_sets_best_load_then_the_extremes_then_the_middles(loads, err_at, expected):
+    from vo2sim.predict import continuation_order
+    task = vo2sim.KneeTask()
+    s = PredictSettings(loads_W=loads, trials=1, optimizer="cmaes", start="continuation")
+    stub = _LoadStub(err_at)
+    order, record = continuation_order(task, stub, s)
+    assert [loads[i] for i in order] == expected == record["order_W"]
+    # The constrained cost: the rate (100 W here) if acceptable (<= 5 deg^2 s), else 1e6 + error.
+    assert record["typical_set_cost"] == [100.0 if err_at[w] <= 5 else 1e6 + err_at[w] for w in loads]
+    assert all(np.array_equal(X, [task.typical_parameters()]) for _, X in stub.seen)
+
+
+def test_a_load_between_two_finished_loads_may_start_from_their_interpolation():
+    from vo2sim.predict import choose_start, interpolate_parameters
+    task = vo2sim.KneeTask()
+    p0, p47, p23 = np.full(39, 0.1), np.full(39, 0.3), np.full(39, 0.2)
+    s = PredictSettings(loads_W=(11.0,), trials=1, optimizer="cmaes", start="continuation")
+    stub = _StubEvaluator([12.0, 30.0, 7.0, 40.0, 2.0], [100.0] * 5)  # the interpolation scores best
+    x, record = choose_start(task, stub, s, 11.0, [(0.0, p0), (47.0, p47), (23.5, p23)])
+    # Between the nearest finished loads on either side, 0 and 23.5 W.
+    assert [c["start"] for c in record["candidates"]] == [
+        "typical", "winner at 0 W", "winner at 47 W", "winner at 23.5 W",
+        "interpolated between the winners at 0 and 23.5 W"]
+    assert record["chosen"] == record["candidates"][4]["start"]
+    np.testing.assert_array_equal(x, interpolate_parameters(p0, p23, 11.0 / 23.5, task.period_s))
+    # No interpolation without finished loads on both sides.
+    _, record = choose_start(task, stub, s, 50.0, [(0.0, p0), (47.0, p47)])
+    assert not any(c["start"].startswith("interpolated") for c in record["candidates"])
+
+
+def test_interpolating_the_quick_presets_winners_makes_the_task_at_11_W():
+    """The measurement behind the interpolated start (docs/predict.md): at 11 W the winners of
+    0 and 23.5 W each miss the task, their interpolation makes it."""
+    from vo2sim.predict import interpolate_parameters
+    task = vo2sim.KneeTask()
+    w = json.loads((ROOT / "tests" / "data" / "quick_preset_winners.json").read_text())["winners"]
+    p0, p23 = np.array(w["0"]), np.array(w["23.5"])
+    X = np.array([p0, p23, interpolate_parameters(p0, p23, 11.0 / 23.5, task.period_s)])
+    err = task.simulate_batch(X, load_W=11.0).movement_error_deg2s_per_cycle[:, -1]
+    assert err[0] > 50 and err[1] > 25, err   # 61.9 and 30.7 deg^2 s when measured
+    assert err[2] <= 5.0, err                  # 2.2 deg^2 s: acceptable
+
+
+def test_interpolated_parameters_take_the_shorter_way_round_the_cycle():
+    from vo2sim.predict import interpolate_parameters
+    a, b = [0.2, 0.45, 0.3], [0.4, -0.45, 0.5]  # onsets 0.1 s apart across the wrap at T/2
+    np.testing.assert_allclose(interpolate_parameters(a, b, 0.5, 1.0), [0.3, 0.5, 0.4], atol=1e-15)
+    np.testing.assert_allclose(interpolate_parameters(a, b, 0.25, 1.0), [0.25, 0.475, 0.35], atol=1e-15)
+    np.testing.assert_allclose(interpolate_parameters(a, b, 0.75, 1.0), [0.35, -0.475, 0.45], atol=1e-15)
+    np.testing.assert_allclose(interpolate_parameters(a, b, 0.0, 1.0), a, atol=1e-15)
+    np.testing.assert_allclose(interpolate_parameters(a, b, 1.0, 1.0), b, atol=1e-15)
+    # Without the wrap: plain linear; and amplitude and duration stay within their bounds.
+    np.testing.assert_allclose(interpolate_parameters([0.8, 0.1, 0.9], [1.0, 0.3, 1.0], 0.5, 1.0), [0.9, 0.2, 0.95])
+    np.testing.assert_allclose(interpolate_parameters([0.8, 0.1, 0.9], [1.0, 0.3, 1.0], 2.0, 1.0), [1.0, 0.5, 1.0])
+    np.testing.assert_allclose(interpolate_parameters([0.1, 0.0, 0.1], [0.0, 0.0, 0.0], 3.0, 2.0), [0.0, 0.0, 0.0])
+
+
 def test_continuation_candidates_are_scored_by_their_own_simulation():
     """The recorded movement errors are those of independent simulations of the candidates."""
     from vo2sim.evaluate import make_evaluator
@@ -215,11 +297,18 @@ def test_continuation_trials_record_their_start_in_the_results(tmp_path, optimiz
                         num_cycles=1, start="continuation")
     doc = predict(s, str(tmp_path), report=False, log=open(os.devnull, "w"))
     validate(doc, SCHEMA)
-    first, second = (l["trials"][0]["start"] for l in doc["loads"])
+    # The first load visited is the one where the typical set scores best.
+    cost = doc["continuation"]["typical_set_cost"]
+    order = doc["continuation"]["order_W"]
+    assert order == sorted(s.loads_W, key=lambda w: cost[s.loads_W.index(w)])
+    by_load = {l["load_W"]: l for l in doc["loads"]}
+    assert [l["load_W"] for l in doc["loads"]] == list(s.loads_W)  # reported in the order given
+    first, second = (by_load[w]["trials"][0]["start"] for w in order)
     assert [c["start"] for c in first["candidates"]] == ["typical"]
-    assert [c["start"] for c in second["candidates"]] == ["typical", "winner at 0 W"]
+    assert [c["start"] for c in second["candidates"]] == ["typical", f"winner at {order[0]:g} W"]
+    assert first["candidates"][0]["cost"] == cost[s.loads_W.index(order[0])]
     # Either optimizer evaluates the start as given in its first generation.
-    for load, st in zip(doc["loads"], (first, second)):
+    for load, st in zip((by_load[w] for w in order), (first, second)):
         c = next(c for c in st["candidates"] if c["start"] == st["chosen"])
         assert c["movement_error_deg2s"] in load["trials"][0]["populations"][0]["movement_error_deg2s"]
 

@@ -94,7 +94,7 @@ def add_parsers(sub) -> None:
                        description="Optimize the muscle excitations at each load (several trials), pick the "
                                    "lowest-energy acceptable one, convert to VO2; write results.json and report.html.")
     p.add_argument("--preset", choices=sorted(PRESETS), default="quick",
-                   help="quick: about 9 min, one CMA-ES trial per load (continuation start); paper: the study's 10 trials")
+                   help="quick: about 8 min, one CMA-ES trial per load (continuation start); paper: the study's 10 trials")
     p.add_argument("--out", required=True, help="output directory (results.json, report.html, checkpoints/)")
     p.add_argument("--loads", default=None, help="comma-separated loads in W (default: the study's 0,11,23.5,35.5,47)")
     p.add_argument("--trials", type=int, default=None, help="trials per load")
@@ -106,7 +106,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--start", choices=list(STARTS), default=None,
                    help="random; typical (the built-in set); continuation (the best at this load of the typical "
-                        "set and the earlier loads' winners)")
+                        "set, the finished loads' winners and the interpolation between the finished neighbours' "
+                        "winners; loads visited from the typical set's best outward, docs/predict.md)")
     p.add_argument("--cycles", type=int, default=None, help="cycles per simulation (default 4, the last averaged)")
     p.add_argument("--quadriceps-only", action="store_true", help="12 free parameters, the other muscles unexcited")
     p.add_argument("--model", default=None, help="knee model file")
