@@ -463,6 +463,7 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<do
         setIntervals(js, a, b);
         for (State* st : {&rs, &os, &js}) setRegion(*st);
         solver.restart(a, y.data(), std::min(h, 0.5 * (b - a)));
+        if (settings.recordSteps) r.restartTimes_s.push_back(a);
         reuseAfterRestart = true;
         const double eps = 1e-12 * (1.0 + std::fabs(b));
         while (k < outputs.size() && outputs[k] <= a + eps) {
@@ -489,6 +490,7 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<do
                          (lastRejection.empty() ? "" : "; the last rejected trial state: " + lastRejection) +
                          " [" + solver.describeStatistics() + "]",
                      tPrev);
+            if (settings.recordSteps) r.stepTimes_s.push_back(t);
             const bool done = flag == 2 || t >= b - eps;
             while (k < outputs.size() && outputs[k] <= t + (done ? eps : 0.0)) {
                 if (done && outputs[k] > b - eps) yk = y;
@@ -505,6 +507,7 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<do
                 for (State* st : {&rs, &os, &js}) setRegion(*st);
                 h = solver.getLastStep();
                 solver.restart(t, y.data(), std::min(h, 0.5 * (b - t)));
+                if (settings.recordSteps) r.restartTimes_s.push_back(t);
                 reuseAfterRestart = true;
             }
         }
@@ -765,6 +768,11 @@ void KneeExtensionTask::validateSettings(const Settings& s) {
                                "must be finite and >= 1");
     if (!(s.maxStepsPerSegment > 0))
         throw InvalidParameter(w, "max_steps_per_segment", double(s.maxStepsPerSegment), "must be > 0");
+    // Simbody's integrators would have to return after every internal step to record it, and
+    // CPodes then takes other steps (1290 against 1329 on the typical set's first cycle).
+    if (s.recordSteps && s.integrator != Integrator::Cvode)
+        throw InvalidParameter(w, "record_steps", "true",
+                               "steps are recorded for the cvode integrator only, not " + getIntegratorName(s.integrator));
     if (s.outputInterval_s > 0 && s.numCycles / s.outputInterval_s > 1e7)
         throw InvalidParameter(w, "output_interval_s", s.outputInterval_s, "gives more than 1e7 samples");
 }

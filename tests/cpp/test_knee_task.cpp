@@ -104,6 +104,40 @@ TEST(KneeExtensionTask, TheThreeIntegratorsAgree) {
     }
 }
 
+// Recording the steps (Settings::recordSteps) leaves every result as it is, bit for bit, and
+// records one increasing time per internal step and the restarts at every stop. Simbody's
+// integrators refuse it.
+TEST(KneeExtensionTask, RecordingTheStepsChangesNothing) {
+    const std::vector<double> p = task().getTypicalParameterSet();
+    KneeExtensionTask::Settings s = at23W();
+    s.numCycles = 1;
+    const KneeExtensionTask::Result plain = task().simulate(p, s);
+    s.recordSteps = true;
+    const KneeExtensionTask::Result rec = task().simulate(p, s);
+    EXPECT_TRUE(plain.stepTimes_s.empty() && plain.restartTimes_s.empty());
+    EXPECT_EQ(rec.numSteps, plain.numSteps);
+    EXPECT_EQ(rec.metabolicRate_W, plain.metabolicRate_W);
+    EXPECT_EQ(rec.movementError_deg2s, plain.movementError_deg2s);
+    EXPECT_EQ(rec.kneeAngle_deg, plain.kneeAngle_deg);
+    EXPECT_EQ(long(rec.stepTimes_s.size()), rec.numSteps);
+    EXPECT_EQ(long(rec.restartTimes_s.size()), rec.numRestarts);
+    EXPECT_TRUE(std::is_sorted(rec.stepTimes_s.begin(), rec.stepTimes_s.end()));
+    EXPECT_TRUE(std::is_sorted(rec.restartTimes_s.begin(), rec.restartTimes_s.end()));
+    ASSERT_FALSE(rec.stepTimes_s.empty());
+    EXPECT_GT(rec.stepTimes_s.front(), 0.0);
+    EXPECT_NEAR(rec.stepTimes_s.back(), 1.0, 1e-9);  // one cycle of 1 s
+    EXPECT_EQ(rec.restartTimes_s.front(), 0.0);
+    for (auto integ : {KneeExtensionTask::Integrator::CPodes, KneeExtensionTask::Integrator::RungeKuttaMerson}) {
+        s.integrator = integ;
+        try {
+            task().simulate(p, s);
+            ADD_FAILURE() << "record_steps accepted for " << KneeExtensionTask::getIntegratorName(integ);
+        } catch (const InvalidParameter& e) {
+            EXPECT_NE(std::string(e.what()).find("record_steps"), std::string::npos) << e.what();
+        }
+    }
+}
+
 // Batches give the same numbers, bit for bit, as one-at-a-time simulations, for any thread count.
 TEST(KneeExtensionTask, BatchEqualsSerialBitForBit) {
     const std::vector<double> base = task().getTypicalParameterSet();

@@ -96,6 +96,12 @@ public:
         /// full quadriceps drive) creeps there in ever smaller steps: the limit makes it fail in
         /// a fraction of a second instead of minutes.
         long maxStepsPerSegment = 20000;
+        /// Record the time of every internal step and of every restart in Result::stepTimes_s
+        /// and Result::restartTimes_s, for studies of where an integrator spends its steps
+        /// (scripts/benchmarks/time_knee_task.cpp). Recording does not change the results.
+        /// CVODE only: Simbody's integrators would have to return after every step, which
+        /// changes CPodes' steps (InvalidParameter).
+        bool recordSteps = false;
     };
 
     /// Per muscle, over the averaging cycle unless said otherwise.
@@ -137,6 +143,10 @@ public:
         std::vector<MuscleResult> muscles;
         /// Integrator statistics.
         long numSteps = 0, numRhsEvaluations = 0, numJacobianEvaluations = 0, numRestarts = 0;
+        /// With Settings::recordSteps: the time (s) reached by each internal step, and the time
+        /// of each restart (a stop at an excitation edge or cycle boundary, or a crossing of a
+        /// switching angle of the path geometry); empty otherwise.
+        std::vector<double> stepTimes_s, restartTimes_s;
     };
 
     /// Summaries of many simulations: row i belongs to parameter set i.
