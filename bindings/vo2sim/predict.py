@@ -43,6 +43,9 @@ STUDY_LOADS_W = (0.0, 11.0, 23.5, 35.5, 47.0)
 ERROR_LIMIT_DEG2S = 5.0
 STARTS = ("random", "typical", "continuation")
 INFEASIBLE_OFFSET = 1e6
+#: Names the rule continuation_order and choose_start follow; recorded in the settings of a
+#: continuation run, so that a resume refuses checkpoints made under another rule.
+CONTINUATION_RULE = "typical-best load, extremes, gap middles; winners and neighbours' interpolation (2)"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,7 +185,10 @@ def choose_start(task, evaluate, s: PredictSettings, load: float,
         (a, pa), (b, pb) = max(below, key=lambda wp: wp[0]), min(above, key=lambda wp: wp[0])
         names.append(f"interpolated between the winners at {a:g} and {b:g} W")
         full.append(interpolate_parameters(pa, pb, (load - a) / (b - a), task.period_s))
-    X = np.array([_free_parameters(x, quad, s.quadriceps_only) for x in full])
+    n_free = 4 if s.quadriceps_only else len(task.muscle_codes)
+    # Within the optimizer's bounds, so that the start scored here is the one it evaluates (an
+    # interpolated phase can come out at -T/2, which the bounds exclude).
+    X = _bounds(n_free, task.period_s).clip(np.array([_free_parameters(x, quad, s.quadriceps_only) for x in full]))
     cost, extras = _Objective(evaluate, s, load, quad)(X)
     i = int(np.argmin(cost))
     err = extras["movement_error_deg2s"]
@@ -193,10 +199,11 @@ def choose_start(task, evaluate, s: PredictSettings, load: float,
 
 def interpolate_parameters(pa: Sequence[float], pb: Sequence[float], w: float, T: float) -> np.ndarray:
     """Pulse parameters (amplitude, phase, duration per muscle) a fraction w of the way from pa to
-    pb: amplitudes and durations linearly, phases along the shorter way round the cycle (a phase
-    is an onset time modulo T, in (-T/2, T/2]). Measured on the quick preset's winners (docs/predict.md):
-    halfway between the 0 and 23.5 W winners, the interpolation made the task at 11 W at once
-    (2.2 deg^2 s) where each winner alone missed it (61.9 and 30.7)."""
+    pb: amplitudes and durations linearly (clipped to [0, 1] and [0, T]), phases along the
+    shorter way round the cycle (a phase is an onset time modulo T, in (-T/2, T/2]). Measured on
+    the quick preset's winners (docs/predict.md): 11/23.5 of the way from the 0 to the 23.5 W
+    winner, the interpolation made the task at 11 W at once (2.2 deg^2 s) where each winner
+    alone missed it (61.9 and 30.7)."""
     a = np.asarray(pa, dtype=float).reshape(-1, 3)
     b = np.asarray(pb, dtype=float).reshape(-1, 3)
     out = a + w * (b - a)
@@ -211,10 +218,10 @@ def interpolate_parameters(pa: Sequence[float], pb: Sequence[float], w: float, T
 def continuation_order(task, evaluate, s: PredictSettings) -> Tuple[List[int], dict]:
     """The order in which a ``continuation`` run visits its loads (indices into s.loads_W), and
     a record of it. First the load where the typical set's cost is lowest (the typical set is the
-    only start there), then the lowest and the highest load, then, repeatedly, the load nearest
-    the middle of the finished loads on either side of it, so that every later load can start
-    from the interpolation between its neighbours' winners (choose_start). Ties go to the
-    lower load."""
+    only start there), then the lowest and the highest load, then, repeatedly, the load whose
+    distance from the middle of the gap between its finished neighbours is the smallest fraction
+    of that gap, so that every later load can start from the interpolation between its
+    neighbours' winners (choose_start). Ties go to the lower load (then the earlier listed)."""
     loads = list(s.loads_W)
     quad = _quadriceps_indices(task)
     x = _free_parameters(task.typical_parameters(), quad, s.quadriceps_only)
@@ -233,7 +240,7 @@ def continuation_order(task, evaluate, s: PredictSettings) -> Tuple[List[int], d
                 return (0.0, key(i))
             return (abs(loads[i] - 0.5 * (lo + hi)) / (hi - lo), key(i))
         order.append(min((i for i in range(len(loads)) if i not in order), key=centrality))
-    return order, {"order_W": [loads[i] for i in order],
+    return order, {"order": order, "order_W": [loads[i] for i in order],
                    "typical_set_cost": [float(c) if math.isfinite(c) else None for c in cost]}
 
 
@@ -329,6 +336,8 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
     order, continuation = list(range(len(settings.loads_W))), None
     if settings.start == "continuation":
         order, continuation = continuation_order(task, evaluate, settings)
+        print("continuation: loads visited in the order " + ", ".join(f"{w:g}" for w in continuation["order_W"]) +
+              " W (the typical set scores best at the first)", file=log, flush=True)
     by_index: Dict[int, dict] = {}
     for pos, li in enumerate(order):
         load = settings.loads_W[li]
@@ -389,6 +398,10 @@ def _settings_doc(s: PredictSettings, spec: TaskSpec) -> dict:
     d["model_json"] = spec.model_json
     # The engine's numerical settings: a resume with other ones would mix numerics.
     d["task_engine"] = {"vo2sim_version": _core.__version__, **DEFAULT_SETTINGS}
+    # The continuation rule (its order and candidates): a resume of checkpoints made under an
+    # earlier rule (ascending order, no interpolation) would mix the two.
+    if s.start == "continuation":
+        d["continuation_rule"] = CONTINUATION_RULE
     return d
 
 

@@ -2,6 +2,7 @@
 report whose every image loads in headless Chromium, kill -9 and resume, a two-worker Dask cluster
 against local execution, the regression guard, and bad input."""
 import json
+import math
 import os
 import signal
 import subprocess
@@ -215,6 +216,9 @@ class _LoadStub:
     ((23.5, 0.0, 11.0), {0.0: 20.0, 11.0: 36.0, 23.5: 12.7}, [23.5, 0.0, 11.0]),
     ((0.0, 11.0, 23.5), {0.0: 12.7, 11.0: 12.7, 23.5: 12.7}, [0.0, 23.5, 11.0]),
     ((23.5,), {23.5: 12.7}, [23.5]),
+    # Equal fractions of their gaps (10 and 30 W both mid-gap): the lower load first.
+    ((0.0, 10.0, 20.0, 30.0, 40.0), {0.0: 50.0, 10.0: 40.0, 20.0: 10.0, 30.0: 40.0, 40.0: 50.0},
+     [20.0, 0.0, 40.0, 10.0, 30.0]),
 ])
 def test_continuation_visits_the_typical_sets_best_load_then_the_extremes_then_the_middles(loads, err_at, expected):
     from vo2sim.predict import continuation_order
@@ -223,9 +227,31 @@ def test_continuation_visits_the_typical_sets_best_load_then_the_extremes_then_t
     stub = _LoadStub(err_at)
     order, record = continuation_order(task, stub, s)
     assert [loads[i] for i in order] == expected == record["order_W"]
+    assert record["order"] == order
     # The constrained cost: the rate (100 W here) if acceptable (<= 5 deg^2 s), else 1e6 + error.
     assert record["typical_set_cost"] == [100.0 if err_at[w] <= 5 else 1e6 + err_at[w] for w in loads]
     assert all(np.array_equal(X, [task.typical_parameters()]) for _, X in stub.seen)
+
+
+def test_a_continuation_run_records_its_rule_so_a_resume_refuses_another():
+    from vo2sim.predict import CONTINUATION_RULE, _settings_doc
+    assert _settings_doc(PredictSettings(start="continuation"), TaskSpec())["continuation_rule"] == CONTINUATION_RULE
+    assert "continuation_rule" not in _settings_doc(PredictSettings(start="typical"), TaskSpec())
+
+
+def test_the_study_loads_are_visited_from_23p5_W_outward():
+    """The order docs/predict.md reports for the study's loads, from the typical set's own
+    simulations: it scores best at 23.5 W (12.7 deg^2 s; scripts/benchmarks/time_knee_task.cpp
+    prints the same C++ simulation's 12.72)."""
+    from vo2sim.evaluate import make_evaluator
+    from vo2sim.predict import continuation_order
+    ev = make_evaluator(None, TaskSpec())
+    try:
+        order, record = continuation_order(vo2sim.KneeTask(), ev, PredictSettings(start="continuation"))
+    finally:
+        ev.close()
+    assert record["order_W"] == [23.5, 0.0, 47.0, 35.5, 11.0]
+    assert record["typical_set_cost"][2] == pytest.approx(1e6 + 12.72, abs=0.01)
 
 
 def test_a_load_between_two_finished_loads_may_start_from_their_interpolation():
@@ -293,37 +319,46 @@ def test_continuation_candidates_are_scored_by_their_own_simulation():
 
 @pytest.mark.parametrize("optimizer", ["cmaes", "ga"])
 def test_continuation_trials_record_their_start_in_the_results(tmp_path, optimizer):
-    s = PredictSettings(loads_W=(0.0, 23.5), trials=1, optimizer=optimizer, population_size=4, max_generations=1,
-                        num_cycles=1, start="continuation")
+    s = PredictSettings(loads_W=(23.5, 0.0, 11.0), trials=1, optimizer=optimizer, population_size=4,
+                        max_generations=1, num_cycles=1, start="continuation")
     doc = predict(s, str(tmp_path), report=False, log=open(os.devnull, "w"))
     validate(doc, SCHEMA)
-    # The first load visited is the one where the typical set scores best.
-    cost = doc["continuation"]["typical_set_cost"]
-    order = doc["continuation"]["order_W"]
-    assert order == sorted(s.loads_W, key=lambda w: cost[s.loads_W.index(w)])
-    by_load = {l["load_W"]: l for l in doc["loads"]}
     assert [l["load_W"] for l in doc["loads"]] == list(s.loads_W)  # reported in the order given
-    first, second = (by_load[w]["trials"][0]["start"] for w in order)
-    assert [c["start"] for c in first["candidates"]] == ["typical"]
-    assert [c["start"] for c in second["candidates"]] == ["typical", f"winner at {order[0]:g} W"]
-    assert first["candidates"][0]["cost"] == cost[s.loads_W.index(order[0])]
+    # The first load visited is the one where the typical set scores best.
+    cost = [math.inf if c is None else c for c in doc["continuation"]["typical_set_cost"]]
+    order = doc["continuation"]["order_W"]
+    assert sorted(order) == sorted(s.loads_W) and cost[s.loads_W.index(order[0])] == min(cost)
+    by_load = {l["load_W"]: l for l in doc["loads"]}
+    starts = [by_load[w]["trials"][0]["start"] for w in order]
+    for k, (w, st) in enumerate(zip(order, starts)):
+        names = [c["start"] for c in st["candidates"]]
+        done = order[:k]
+        expected = ["typical"] + [f"winner at {d:g} W" for d in done]
+        if any(d < w for d in done) and any(d > w for d in done):
+            a, b = max(d for d in done if d < w), min(d for d in done if d > w)
+            expected.append(f"interpolated between the winners at {a:g} and {b:g} W")
+        assert names == expected
+    assert starts[0]["candidates"][0]["cost"] == cost[s.loads_W.index(order[0])]
     # Either optimizer evaluates the start as given in its first generation.
-    for load, st in zip((by_load[w] for w in order), (first, second)):
+    for load, st in zip((by_load[w] for w in order), starts):
         c = next(c for c in st["candidates"] if c["start"] == st["chosen"])
         assert c["movement_error_deg2s"] in load["trials"][0]["populations"][0]["movement_error_deg2s"]
 
 
 def test_a_two_worker_dask_cluster_gives_the_local_result(tmp_path):
     from distributed import Client, LocalCluster
-    # Two loads with the continuation start: the second load's start is chosen from the first's
-    # winner, through the cluster as locally.
-    s = PredictSettings(loads_W=(0.0, 23.5), trials=1, population_size=4, max_generations=2, num_cycles=1,
-                        start="continuation")
+    # Four loads with the continuation start: the order, the later loads' starts from the
+    # earlier winners and the interpolation between them (with four loads, one interior load is
+    # always visited after both extremes), through the cluster as locally.
+    s = PredictSettings(loads_W=(0.0, 11.0, 23.5, 47.0), trials=1, population_size=4, max_generations=2,
+                        num_cycles=1, start="continuation")
     local = predict(s, str(tmp_path / "local"), report=False, log=open(os.devnull, "w"))
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
         remote = predict(s, str(tmp_path / "dask"), scheduler=cluster.scheduler_address, report=False,
                          log=open(os.devnull, "w"))
     assert remote["evaluator"] == "dask"
+    assert remote["continuation"] == local["continuation"]
+    assert any(c["start"].startswith("interpolated") for l in local["loads"] for c in l["trials"][0]["start"]["candidates"])
     for a, b in zip(local["loads"], remote["loads"]):
         assert a["parameters"] == b["parameters"] and a["metabolic_rate_W"] == b["metabolic_rate_W"]
         assert [t["best_cost_per_generation"] for t in a["trials"]] == [t["best_cost_per_generation"] for t in b["trials"]]
