@@ -333,6 +333,7 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
     n_trials_total = len(settings.loads_W) * settings.trials
     t_start = time.perf_counter()
     done_trials = 0
+    resumed_trials = 0  # finished before this process started: no time spent on them here
     order, continuation = list(range(len(settings.loads_W))), None
     if settings.start == "continuation":
         order, continuation = continuation_order(task, evaluate, settings)
@@ -351,14 +352,18 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
                 with open(done_path) as f:
                     trials.append(json.load(f))
                 done_trials += 1
+                resumed_trials += 1
                 continue
+            first_generation: List[int] = []  # of this trial in this process (> 1 after a resume)
 
-            def progress(rec: GenerationRecord, pos=pos, ti=ti, load=load):
+            def progress(rec: GenerationRecord, pos=pos, ti=ti, load=load, first_generation=first_generation):
                 err = rec.extras.get("movement_error_deg2s", np.array([np.nan]))
                 feasible = float(np.mean(err <= ERROR_LIMIT_DEG2S)) if err.size else 0.0
                 elapsed = time.perf_counter() - t_start
-                frac = (done_trials + min(1.0, rec.generation / max(1, settings.max_generations))) / n_trials_total
-                eta = elapsed / frac * (1 - frac) if frac > 0 else float("nan")
+                if not first_generation:
+                    first_generation.append(rec.generation)
+                eta = estimate_remaining_s(elapsed, n_trials_total, done_trials, resumed_trials, rec.generation,
+                                           first_generation[0], settings.max_generations)
                 print(f"load {load:g} W ({pos + 1}/{len(settings.loads_W)}), trial {ti + 1}/{settings.trials}, "
                       f"generation {rec.generation}: best {_describe_cost(rec.best_cost, settings)}, "
                       f"feasible {100 * feasible:.0f} %, ETA {eta / 60:.1f} min (at most)", file=log, flush=True)
@@ -385,6 +390,19 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
         from .report import write_report
         write_report(doc, out_dir, task)
     return doc
+
+
+def estimate_remaining_s(elapsed_s: float, trials_total: int, trials_done: int, trials_resumed: int,
+                         generation: int, first_generation: int, max_generations: int) -> float:
+    """Seconds left, at the rate of the work done in this process: `trials_done` trials are
+    finished (`trials_resumed` of them before this process started) and the current one is at
+    `generation` of at most `max_generations`, having started here at `first_generation` (> 1
+    after a resume). NaN before any work is done."""
+    G = max(1, max_generations)
+    part = min(1.0, generation / G)
+    work = trials_done - trials_resumed + part - min(1.0, (first_generation - 1) / G)
+    remaining = trials_total - trials_done - part
+    return elapsed_s / work * remaining if work > 0 else float("nan")
 
 
 def _settings_doc(s: PredictSettings, spec: TaskSpec) -> dict:

@@ -239,6 +239,16 @@ def test_a_continuation_run_records_its_rule_so_a_resume_refuses_another():
     assert "continuation_rule" not in _settings_doc(PredictSettings(start="typical"), TaskSpec())
 
 
+def test_the_eta_counts_only_the_work_done_in_this_process():
+    from vo2sim.predict import estimate_remaining_s
+    # Uninterrupted: 2 of 5 trials and half the third in 50 s -> 2.5 trials left at 20 s each.
+    assert estimate_remaining_s(50.0, 5, 2, 0, 50, 1, 100) == pytest.approx(50.0)
+    # Resumed with 2 trials finished before, and the third resumed at generation 41: 10
+    # generations (0.1 trial) in 2 s here -> 2.5 trials left at 20 s each, not 2 s / 2.5 trials.
+    assert estimate_remaining_s(2.0, 5, 2, 2, 50, 41, 100) == pytest.approx(50.0)
+    assert math.isnan(estimate_remaining_s(0.0, 5, 2, 2, 40, 41, 100))
+
+
 def test_the_study_loads_are_visited_from_23p5_W_outward():
     """The order docs/predict.md reports for the study's loads, from the typical set's own
     simulations: it scores best at 23.5 W (12.7 deg^2 s; scripts/benchmarks/time_knee_task.cpp
