@@ -146,6 +146,12 @@ def _energy_figure(doc: dict) -> str:
     return _png(fig)
 
 
+def _winner_start(load: dict, doc: dict) -> str:
+    """Where the winning trial started: the continuation candidate it chose, else the setting."""
+    win = next((t for t in load["trials"] if t["trial"] == load["winning_trial"]), {})
+    return win.get("start", {}).get("chosen", doc["settings"]["start"])
+
+
 def write_report(doc: dict, out_dir: str, task=None) -> str:
     """Write out_dir/report.html atomically; return its path."""
     imgs = []
@@ -160,8 +166,13 @@ def write_report(doc: dict, out_dir: str, task=None) -> str:
         f"<tr><td>{l['load_W']:g}</td><td>{l['metabolic_rate_W']:.1f}</td><td>{l['quadriceps_metabolic_rate_W']:.1f}</td>"
         f"<td>{l['vo2_pulmonary_rise_L_min']:.3f}</td><td>{l['vo2_knee_extensors_L_min']:.3f}</td>"
         f"<td>{l['movement_error_deg2s_per_cycle'][-1]:.2f}</td><td>{'yes' if l['acceptable'] else 'no'}</td>"
-        f"<td>{l['ergometer_mean_power_W']:.1f}</td></tr>" for l in doc["loads"])
+        f"<td>{l['ergometer_mean_power_W']:.1f}</td><td>{html.escape(_winner_start(l, doc))}</td></tr>"
+        for l in doc["loads"])
     s = doc["settings"]
+    order = doc.get("continuation", {}).get("order_W")
+    visited = (f"<p>Continuation: the loads were visited in the order {', '.join(f'{w:g}' for w in order)} W (first where "
+               f"the typical set scores best); each start is the best at its load of the typical set, the winners "
+               f"found before it and the interpolation between its finished neighbours' winners.</p>") if order else ""
     os.makedirs(out_dir, exist_ok=True)
     page = html_page("vo2sim prediction", f"""<h1>vo2sim: predicted metabolic rate and VO2 in one-leg knee extension</h1>
 <p>vo2sim {html.escape(doc['vo2sim_version'])}; optimizer {html.escape(s['optimizer'])}, cost {html.escape(s['cost'])},
@@ -172,8 +183,10 @@ wall time {doc['wall_time_s'] / 60:.1f} min. VO2: pulmonary rise = leg rate / {d
 + {doc['vo2_conversion']['pulmonary_offset_L_min']:g} L/min; knee extensors = quadriceps rate /
 {doc['vo2_conversion']['aerobic_W_per_L_min']:g} + {doc['vo2_conversion']['knee_extensor_resting_L_min']:g} L/min.</p>
 <table><tr><th>load (W)</th><th>leg rate (W)</th><th>quadriceps (W)</th><th>pulmonary VO2 rise (L/min)</th>
-<th>knee-extensor VO2 (L/min)</th><th>movement error (deg^2 s)</th><th>acceptable</th><th>ergometer absorbs (W)</th></tr>
+<th>knee-extensor VO2 (L/min)</th><th>movement error (deg^2 s)</th><th>acceptable</th><th>ergometer absorbs (W)</th>
+<th>winning trial's start</th></tr>
 {rows}</table>
+{visited}
 <p>Measured points: thigh VO2 from Krustrup, Hellsten &amp; Bangsbo 2004 and Ferguson et al. 2006 (the same
 laboratory and ergometer as the study's Andersen &amp; Saltin 1985 data, other subjects; primary component only at
 30 and 50 W, where a slow component adds).</p>

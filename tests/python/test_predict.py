@@ -349,6 +349,12 @@ def test_continuation_trials_record_their_start_in_the_results(tmp_path, optimiz
             expected.append(f"interpolated between the winners at {a:g} and {b:g} W")
         assert names == expected
     assert starts[0]["candidates"][0]["cost"] == cost[s.loads_W.index(order[0])]
+    # The report says the order and, per load, where the winning trial started.
+    from vo2sim.report import write_report
+    page = open(write_report(doc, str(tmp_path / "report"))).read()
+    assert "visited in the order " + ", ".join(f"{w:g}" for w in order) + " W" in page
+    for st in starts:
+        assert f"<td>{st['chosen']}</td>" in page
     # Either optimizer evaluates the start as given in its first generation.
     for load, st in zip((by_load[w] for w in order), starts):
         c = next(c for c in st["candidates"] if c["start"] == st["chosen"])
