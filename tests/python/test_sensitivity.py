@@ -10,7 +10,7 @@ import pytest
 import vo2sim
 from conftest import run_cli
 from vo2sim import _core
-from vo2sim.predict import PredictSettings
+from vo2sim.predict import CONTINUATION_RULE, PredictSettings
 from vo2sim.sensitivity import Case, find_extremes, load_ranges, model_variant, run_sensitivity
 
 TINY = PredictSettings(loads_W=(23.5,), trials=1, optimizer="cmaes", population_size=4, max_generations=1,
@@ -110,3 +110,15 @@ def test_a_resume_with_other_settings_is_refused(tmp_path):
     other = PredictSettings(**{**TINY.__dict__, "max_generations": 2})
     with pytest.raises(_core.InvalidParameterError, match="differing: max_generations"):
         run_sensitivity(str(tmp_path), other, cases=(NOMINAL,), log=QUIET, resume=True)
+
+
+def test_a_resume_of_cases_made_under_another_continuation_rule_is_refused(tmp_path):
+    s = PredictSettings(**{**TINY.__dict__, "start": "continuation"})
+    run_sensitivity(str(tmp_path), s, cases=(NOMINAL,), log=QUIET)
+    path = tmp_path / "run_settings.json"
+    doc = json.loads(path.read_text())
+    assert doc["continuation_rule"] == CONTINUATION_RULE
+    del doc["continuation_rule"]  # as a run made before the rule was recorded
+    path.write_text(json.dumps(doc))
+    with pytest.raises(_core.InvalidParameterError, match="differing: continuation_rule"):
+        run_sensitivity(str(tmp_path), s, cases=(NOMINAL,), log=QUIET, resume=True)
