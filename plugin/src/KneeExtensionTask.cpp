@@ -455,6 +455,13 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<do
     // not left to CVODE's estimate, because that estimate depends on the first output time and
     // would make the results depend on the sampling of the time series.
     double h = 1e-4;
+    // Every restart (a stop, or a switching angle within a segment ending at b): CVODE starts
+    // afresh from y at t0 with the last step, and the preconditioner may keep its saved J.
+    auto restartAt = [&](double t0, double b) {
+        solver.restart(t0, y.data(), std::min(h, 0.5 * (b - t0)));
+        if (settings.recordSteps) r.restartTimes_s.push_back(t0);
+        reuseAfterRestart = true;
+    };
     for (std::size_t seg = 0; seg < breaks.size(); ++seg) {
         const double a = seg == 0 ? 0.0 : breaks[seg - 1];
         const double b = breaks[seg];
@@ -462,9 +469,7 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<do
         setIntervals(os, a, b);
         setIntervals(js, a, b);
         for (State* st : {&rs, &os, &js}) setRegion(*st);
-        solver.restart(a, y.data(), std::min(h, 0.5 * (b - a)));
-        if (settings.recordSteps) r.restartTimes_s.push_back(a);
-        reuseAfterRestart = true;
+        restartAt(a, b);
         const double eps = 1e-12 * (1.0 + std::fabs(b));
         while (k < outputs.size() && outputs[k] <= a + eps) {
             load(os, outputs[k], y);
@@ -506,9 +511,7 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<do
                     if (dir[i] != 0) region = dir[i] > 0 ? int(i) + 1 : int(i);
                 for (State* st : {&rs, &os, &js}) setRegion(*st);
                 h = solver.getLastStep();
-                solver.restart(t, y.data(), std::min(h, 0.5 * (b - t)));
-                if (settings.recordSteps) r.restartTimes_s.push_back(t);
-                reuseAfterRestart = true;
+                restartAt(t, b);
             }
         }
         t = b;
