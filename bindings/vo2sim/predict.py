@@ -169,6 +169,11 @@ def _bounds(n_muscles: int, T: float) -> Bounds:
     return Bounds.of(np.tile([0.0, -0.5 * T + eps, 0.0], n_muscles), np.tile([1.0, 0.5 * T, T], n_muscles))
 
 
+def _trial_bounds(task, s: PredictSettings) -> Bounds:
+    """The bounds of a trial's free parameters (the four quadriceps', or all muscles')."""
+    return _bounds(len(QUADRICEPS) if s.quadriceps_only else len(task.muscle_codes), task.period_s)
+
+
 def choose_start(task, evaluate, s: PredictSettings, load: float,
                  winners: Sequence[Tuple[float, Sequence[float]]] = ()) -> Tuple[np.ndarray, dict]:
     """The start of a ``continuation`` trial: the typical set, each earlier load's winner
@@ -185,10 +190,9 @@ def choose_start(task, evaluate, s: PredictSettings, load: float,
         (a, pa), (b, pb) = max(below, key=lambda wp: wp[0]), min(above, key=lambda wp: wp[0])
         names.append(f"interpolated between the winners at {a:g} and {b:g} W")
         full.append(interpolate_parameters(pa, pb, (load - a) / (b - a), task.period_s))
-    n_free = 4 if s.quadriceps_only else len(task.muscle_codes)
     # Within the optimizer's bounds, so that the start scored here is the one it evaluates (an
     # interpolated phase can come out at -T/2, which the bounds exclude).
-    X = _bounds(n_free, task.period_s).clip(np.array([_free_parameters(x, quad, s.quadriceps_only) for x in full]))
+    X = _trial_bounds(task, s).clip(np.array([_free_parameters(x, quad, s.quadriceps_only) for x in full]))
     cost, extras = _Objective(evaluate, s, load, quad)(X)
     i = int(np.argmin(cost))
     err = extras["movement_error_deg2s"]
@@ -257,8 +261,7 @@ def run_trial(task, evaluate, s: PredictSettings, load: float, seed: int, checkp
               start: Optional[np.ndarray] = None):
     """One optimization trial at one load: the optimizer's result (OptimizationResult). `start`
     (free parameters) replaces the typical set as the start of a typical or continuation trial."""
-    n_free = 4 if s.quadriceps_only else len(task.muscle_codes)
-    b = _bounds(n_free, task.period_s)
+    b = _trial_bounds(task, s)
     quad = _quadriceps_indices(task)
     objective = _Objective(evaluate, s, load, quad)
     x_start = _free_parameters(task.typical_parameters(), quad, s.quadriceps_only) if start is None else start
@@ -416,11 +419,15 @@ def _settings_doc(s: PredictSettings, spec: TaskSpec) -> dict:
     d["model_json"] = spec.model_json
     # The engine's numerical settings: a resume with other ones would mix numerics.
     d["task_engine"] = {"vo2sim_version": _core.__version__, **DEFAULT_SETTINGS}
-    # The continuation rule (its order and candidates): a resume of checkpoints made under an
-    # earlier rule (ascending order, no interpolation) would mix the two.
-    if s.start == "continuation":
-        d["continuation_rule"] = CONTINUATION_RULE
+    d.update(continuation_rule_fields(s))
     return d
+
+
+def continuation_rule_fields(s: PredictSettings) -> dict:
+    """What a continuation run adds to the settings it records (predict's checkpoints,
+    sensitivity's finished cases): the rule's name, so that a resume refuses outputs made under
+    an earlier rule (ascending order, no interpolation), which would mix the two."""
+    return {"continuation_rule": CONTINUATION_RULE} if s.start == "continuation" else {}
 
 
 def _trial_doc(task, s: PredictSettings, index: int, seed: int, res, wall: float) -> dict:

@@ -42,7 +42,7 @@ import numpy as np
 from . import _core
 from .evaluate import TaskSpec
 from .optimize.common import write_json_atomically, write_text_atomically
-from .predict import CONTINUATION_RULE, PRESETS, PredictSettings, predict, record_settings
+from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict, record_settings
 from .task import QUADRICEPS
 
 __all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "economy_search", "find_extremes",
@@ -259,10 +259,8 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
         raise _core.InvalidParameterError("sensitivity: the cases must include nominal (the reference)")
     os.makedirs(cases_dir, exist_ok=True)
     # The settings every finished case was made with: a resume with others would mix them.
-    # (With a continuation start, its rule too: cases made under an earlier rule must not be mixed in.)
-    run_doc = {**dataclasses.asdict(settings), "loads_W": list(settings.loads_W), "vo2sim_version": _core.__version__}
-    if settings.start == "continuation":
-        run_doc["continuation_rule"] = CONTINUATION_RULE
+    run_doc = {**dataclasses.asdict(settings), "loads_W": list(settings.loads_W), "vo2sim_version": _core.__version__,
+               **continuation_rule_fields(settings)}
     record_settings(os.path.join(out_dir, "run_settings.json"), run_doc, resume,
                     f"sensitivity: --resume in {out_dir!r}: the finished cases")
     t0 = time.perf_counter()
