@@ -37,43 +37,44 @@ add_custom_command(
   COMMENT "Embedding models/ data files"
   VERBATIM)
 
+# One folder per part of the library, in dependency order (src/README.md).
 # Always shared, with SUNDIALS linked in statically and hidden (--exclude-libs): Simbody's
 # SimTKmath exports its own, older copies of SUNDIALS' N_Vector and dense-matrix functions
 # under the same names, so a process that loads both must never resolve our CVODE calls through
 # the global symbol table.
 add_library(vo2sim SHARED
-  src/Bhargava2004MuscleEnergetics.cpp
-  src/Breakpoints.cpp
-  src/CoordinateFunction.cpp
-  src/CvodeSolver.cpp
-  src/Excitation.cpp
-  src/Exceptions.cpp
-  src/FiberType.cpp
-  src/FiberTypeDatabase.cpp
-  src/JsonDocument.cpp
-  src/KneeExtensionErgometer.cpp
-  src/KneeExtensionSystem.cpp
-  src/KneeExtensionTask.cpp
-  src/KneeModel.cpp
-  src/KneeMuscleGeometry.cpp
-  src/KneeMusclePath.cpp
-  src/LegKinematics.cpp
-  src/LengthTrajectory.cpp
-  src/MuscleEnergeticsCoefficients.cpp
-  src/MuscleEnergeticsState.cpp
-  src/MuscleExperiment.cpp
-  src/MuscleParameters.cpp
-  src/MuscleTissue.cpp
-  src/PiecewiseLinear.cpp
-  src/PointToPointPath.cpp
-  src/SimmSpline.cpp
-  src/Tsianos2012Energetics.cpp
-  src/Tsianos2012LumpedRecruitment.cpp
-  src/Tsianos2012Muscle.cpp
-  src/Tsianos2012MuscleForce.cpp
-  src/Uchida2016MuscleEnergetics.cpp
-  src/Umberger2010MuscleEnergetics.cpp
-  src/EstablishedMuscleEnergetics.cpp
+  src/core/Exceptions.cpp
+  src/io/JsonDocument.cpp
+  src/numerics/Breakpoints.cpp
+  src/numerics/CoordinateFunction.cpp
+  src/numerics/CvodeSolver.cpp
+  src/numerics/Excitation.cpp
+  src/numerics/LengthTrajectory.cpp
+  src/numerics/PiecewiseLinear.cpp
+  src/numerics/SimmSpline.cpp
+  src/energetics/Bhargava2004MuscleEnergetics.cpp
+  src/energetics/MuscleEnergeticsCoefficients.cpp
+  src/energetics/MuscleEnergeticsState.cpp
+  src/energetics/Tsianos2012Energetics.cpp
+  src/energetics/Uchida2016MuscleEnergetics.cpp
+  src/energetics/Umberger2010MuscleEnergetics.cpp
+  src/muscle/EstablishedMuscleEnergetics.cpp
+  src/muscle/FiberType.cpp
+  src/muscle/FiberTypeDatabase.cpp
+  src/muscle/MuscleParameters.cpp
+  src/muscle/MuscleTissue.cpp
+  src/muscle/Tsianos2012LumpedRecruitment.cpp
+  src/muscle/Tsianos2012Muscle.cpp
+  src/experiments/MuscleExperiment.cpp
+  src/actuators/PointToPointPath.cpp
+  src/actuators/Tsianos2012MuscleForce.cpp
+  src/knee/KneeExtensionErgometer.cpp
+  src/knee/KneeExtensionSystem.cpp
+  src/knee/KneeModel.cpp
+  src/knee/KneeMuscleGeometry.cpp
+  src/knee/KneeMusclePath.cpp
+  src/knee/LegKinematics.cpp
+  src/task/KneeExtensionTask.cpp
   ${_embedded})
 add_library(vo2sim::vo2sim ALIAS vo2sim)
 target_include_directories(vo2sim

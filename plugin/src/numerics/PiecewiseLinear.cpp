@@ -1,4 +1,4 @@
-#include "PiecewiseLinear.h"
+#include "numerics/PiecewiseLinear.h"
 
 #include "vo2sim/InvalidParameter.h"
 

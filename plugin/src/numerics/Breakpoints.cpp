@@ -1,4 +1,4 @@
-#include "Breakpoints.h"
+#include "numerics/Breakpoints.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,8 +1,8 @@
 #include "vo2sim/MuscleExperiment.h"
 
-#include "BlockArrowheadJacobian.h"
-#include "Breakpoints.h"
-#include "CvodeSolver.h"
+#include "numerics/BlockArrowheadJacobian.h"
+#include "numerics/Breakpoints.h"
+#include "numerics/CvodeSolver.h"
 #include "vo2sim/IntegrationFailure.h"
 #include "vo2sim/InvalidParameter.h"
 

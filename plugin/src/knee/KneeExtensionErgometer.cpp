@@ -1,6 +1,6 @@
 #include "vo2sim/KneeExtensionErgometer.h"
 
-#include "StateValue.h"
+#include "actuators/StateValue.h"
 
 #include "vo2sim/InvalidParameter.h"
 

@@ -1,6 +1,6 @@
 #include "vo2sim/KneeMuscleGeometry.h"
 
-#include "StateValue.h"
+#include "actuators/StateValue.h"
 #include "vo2sim/InvalidParameter.h"
 
 namespace vo2sim {

@@ -1,4 +1,4 @@
-#include "CvodeSolver.h"
+#include "numerics/CvodeSolver.h"
 
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>

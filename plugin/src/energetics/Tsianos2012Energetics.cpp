@@ -1,7 +1,7 @@
 #include "vo2sim/Tsianos2012Energetics.h"
 
-#include "EmbeddedData.h"
-#include "JsonDocument.h"
+#include "io/EmbeddedData.h"
+#include "io/JsonDocument.h"
 #include "vo2sim/DataFileError.h"
 #include "vo2sim/InvalidParameter.h"
 

@@ -1,7 +1,7 @@
 #include "vo2sim/MuscleParameters.h"
 
-#include "EmbeddedData.h"
-#include "JsonDocument.h"
+#include "io/EmbeddedData.h"
+#include "io/JsonDocument.h"
 #include "vo2sim/InvalidParameter.h"
 
 #include <cmath>

@@ -1,6 +1,6 @@
 #include "vo2sim/LengthTrajectory.h"
 
-#include "PiecewiseLinear.h"
+#include "numerics/PiecewiseLinear.h"
 #include "vo2sim/InvalidParameter.h"
 
 #include <cmath>

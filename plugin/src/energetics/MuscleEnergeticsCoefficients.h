@@ -3,7 +3,7 @@
 // bhargava2004.json, and the recruitment rule both models share.
 #pragma once
 
-#include "PiecewiseLinear.h"
+#include "numerics/PiecewiseLinear.h"
 
 namespace vo2sim {
 namespace detail {

@@ -1,4 +1,4 @@
-#include "JsonDocument.h"
+#include "io/JsonDocument.h"
 
 #include "vo2sim/DataFileError.h"
 

@@ -1,6 +1,6 @@
 #include "vo2sim/Bhargava2004MuscleEnergetics.h"
 
-#include "MuscleEnergeticsCoefficients.h"
+#include "energetics/MuscleEnergeticsCoefficients.h"
 #include "vo2sim/InvalidParameter.h"
 
 #include <algorithm>

@@ -1,7 +1,7 @@
-#include "MuscleEnergeticsCoefficients.h"
+#include "energetics/MuscleEnergeticsCoefficients.h"
 
-#include "EmbeddedData.h"
-#include "JsonDocument.h"
+#include "io/EmbeddedData.h"
+#include "io/JsonDocument.h"
 #include "vo2sim/InvalidParameter.h"
 
 #include <cmath>

@@ -1,6 +1,6 @@
 #include "vo2sim/Tsianos2012MuscleForce.h"
 
-#include "StateValue.h"
+#include "actuators/StateValue.h"
 #include "vo2sim/InvalidParameter.h"
 #include "vo2sim/InvalidState.h"
 

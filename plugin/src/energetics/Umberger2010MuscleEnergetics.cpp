@@ -1,6 +1,6 @@
 #include "vo2sim/Umberger2010MuscleEnergetics.h"
 
-#include "MuscleEnergeticsCoefficients.h"
+#include "energetics/MuscleEnergeticsCoefficients.h"
 #include "vo2sim/InvalidParameter.h"
 
 #include <algorithm>

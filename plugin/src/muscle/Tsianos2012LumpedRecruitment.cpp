@@ -1,7 +1,7 @@
 #include "vo2sim/Tsianos2012LumpedRecruitment.h"
 
-#include "EmbeddedData.h"
-#include "JsonDocument.h"
+#include "io/EmbeddedData.h"
+#include "io/JsonDocument.h"
 
 #include <algorithm>
 #include <cmath>
