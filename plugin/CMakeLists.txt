@@ -49,6 +49,7 @@ add_library(vo2sim SHARED
   src/numerics/CoordinateFunction.cpp
   src/numerics/CvodeSolver.cpp
   src/numerics/Excitation.cpp
+  src/numerics/ExponentialIntegral.cpp
   src/numerics/LengthTrajectory.cpp
   src/numerics/PiecewiseLinear.cpp
   src/numerics/SimmSpline.cpp
@@ -69,12 +70,17 @@ add_library(vo2sim SHARED
   src/actuators/PointToPointPath.cpp
   src/actuators/Tsianos2012MuscleForce.cpp
   src/knee/KneeExtensionErgometer.cpp
+  src/knee/KneeCoordinateTable.cpp
   src/knee/KneeExtensionSystem.cpp
+  src/knee/KneeJointDynamics.cpp
   src/knee/KneeModel.cpp
   src/knee/KneeMuscleGeometry.cpp
   src/knee/KneeMusclePath.cpp
   src/knee/LegKinematics.cpp
   src/task/KneeExtensionTask.cpp
+  src/task/KneeTaskCvodeDriver.cpp
+  src/task/KneeTaskSimbodyDriver.cpp
+  src/task/KneeTaskSimulator.cpp
   ${_embedded})
 add_library(vo2sim::vo2sim ALIAS vo2sim)
 target_include_directories(vo2sim

@@ -14,8 +14,14 @@ namespace {
 
 KneeExtensionTask::Settings makeSettings(double load, int cycles, int averagingCycle, const std::string& integrator,
                                          double rtol, double atol, double accuracy, double maxStep, double dt,
-                                         long maxSteps, double velocityFactor) {
+                                         long maxSteps, double velocityFactor, double restartStep,
+                                         const std::string& rhs, const std::string& effectiveExcitation,
+                                         bool locateRiseFall) {
     KneeExtensionTask::Settings s;
+    s.locateRiseFallSwitches = locateRiseFall;
+    s.restartStep_s = restartStep;
+    s.rightHandSide = KneeExtensionTask::parseRightHandSide(rhs);
+    s.effectiveExcitation = KneeExtensionTask::parseEffectiveExcitation(effectiveExcitation);
     s.maxStepsPerSegment = maxSteps;
     s.fascicleVelocityToleranceFactor = velocityFactor;
     s.load_W = load;
@@ -79,6 +85,7 @@ py::dict resultToDict(const KneeExtensionTask::Result& r) {
     stats["rhs_evaluations"] = r.numRhsEvaluations;
     stats["jacobian_evaluations"] = r.numJacobianEvaluations;
     stats["restarts"] = r.numRestarts;
+    stats["imposed_effective_excitations"] = r.numImposedEffectiveExcitations;
     d["integrator_statistics"] = stats;
     return d;
 }
@@ -124,6 +131,10 @@ void bindTask(py::module_& m) {
         d["max_step_s"] = s.maxStep_s;
         d["max_steps_per_segment"] = s.maxStepsPerSegment;
         d["fascicle_velocity_tolerance_factor"] = s.fascicleVelocityToleranceFactor;
+        d["restart_step_s"] = s.restartStep_s;
+        d["right_hand_side"] = KneeExtensionTask::getRightHandSideName(s.rightHandSide);
+        d["effective_excitation"] = KneeExtensionTask::getEffectiveExcitationName(s.effectiveExcitation);
+        d["locate_rise_fall_switches"] = s.locateRiseFallSwitches;
         return d;
     }, "The C++ defaults of the knee task's settings (the Python API's defaults)");
 
@@ -162,9 +173,11 @@ void bindTask(py::module_& m) {
         .def("typical_parameter_set", [](const KneeExtensionTask& t) { return toArray(t.getTypicalParameterSet()); })
         .def("simulate", [](const KneeExtensionTask& t, py::object input, double load, int cycles, int avg,
                             const std::string& integrator, double rtol, double atol, double accuracy, double maxStep,
-                            double dt, long maxSteps, double velocityFactor) {
+                            double dt, long maxSteps, double velocityFactor, double restartStep, const std::string& rhs,
+                            const std::string& effectiveExcitation, bool locateRiseFall) {
             const KneeExtensionTask::Settings s =
-                makeSettings(load, cycles, avg, integrator, rtol, atol, accuracy, maxStep, dt, maxSteps, velocityFactor);
+                makeSettings(load, cycles, avg, integrator, rtol, atol, accuracy, maxStep, dt, maxSteps, velocityFactor,
+                             restartStep, rhs, effectiveExcitation, locateRiseFall);
             std::vector<Excitation> excitations;
             const bool isExcitations = py::isinstance<py::list>(input) || py::isinstance<py::tuple>(input)
                                            ? py::len(input) > 0 && py::isinstance<Excitation>(input[py::int_(0)])
@@ -188,17 +201,24 @@ void bindTask(py::module_& m) {
            py::arg("output_interval_s") = KneeExtensionTask::Settings().outputInterval_s,
            py::arg("max_steps_per_segment") = KneeExtensionTask::Settings().maxStepsPerSegment,
            py::arg("fascicle_velocity_tolerance_factor") = KneeExtensionTask::Settings().fascicleVelocityToleranceFactor,
+           py::arg("restart_step_s") = KneeExtensionTask::Settings().restartStep_s,
+           py::arg("right_hand_side") = KneeExtensionTask::getRightHandSideName(KneeExtensionTask::Settings().rightHandSide),
+           py::arg("effective_excitation") =
+               KneeExtensionTask::getEffectiveExcitationName(KneeExtensionTask::Settings().effectiveExcitation),
+           py::arg("locate_rise_fall_switches") = KneeExtensionTask::Settings().locateRiseFallSwitches,
            "Simulate one parameter set (39 or 12 values) or a list of one Excitation per muscle; "
            "returns a dict of NumPy arrays and numbers (the GIL is released)")
         .def("simulate_batch", [](const KneeExtensionTask& t, py::array_t<double, py::array::c_style | py::array::forcecast> P,
                                   double load, int cycles, int avg, const std::string& integrator, double rtol,
                                   double atol, double accuracy, double maxStep, long maxSteps, double velocityFactor,
-                                  int threads) {
+                                  double restartStep, const std::string& rhs, const std::string& effectiveExcitation,
+                                  bool locateRiseFall, int threads) {
             if (P.ndim() != 2)
                 throw InvalidParameter("simulate_batch", "parameters dimensions", double(P.ndim()),
                                        "must be a 2-D array (sets x 39, or sets x 12)");
             const KneeExtensionTask::Settings s =
-                makeSettings(load, cycles, avg, integrator, rtol, atol, accuracy, maxStep, 0.0, maxSteps, velocityFactor);
+                makeSettings(load, cycles, avg, integrator, rtol, atol, accuracy, maxStep, 0.0, maxSteps, velocityFactor,
+                             restartStep, rhs, effectiveExcitation, locateRiseFall);
             const int n = int(P.shape(0)), cols = int(P.shape(1));
             KneeExtensionTask::BatchResult r;
             {
@@ -233,6 +253,11 @@ void bindTask(py::module_& m) {
            py::arg("accuracy") = KneeExtensionTask::Settings().accuracy, py::arg("max_step_s") = 0.0,
            py::arg("max_steps_per_segment") = KneeExtensionTask::Settings().maxStepsPerSegment,
            py::arg("fascicle_velocity_tolerance_factor") = KneeExtensionTask::Settings().fascicleVelocityToleranceFactor,
+           py::arg("restart_step_s") = KneeExtensionTask::Settings().restartStep_s,
+           py::arg("right_hand_side") = KneeExtensionTask::getRightHandSideName(KneeExtensionTask::Settings().rightHandSide),
+           py::arg("effective_excitation") =
+               KneeExtensionTask::getEffectiveExcitationName(KneeExtensionTask::Settings().effectiveExcitation),
+           py::arg("locate_rise_fall_switches") = KneeExtensionTask::Settings().locateRiseFallSwitches,
            py::arg("threads") = 0,
            "Summaries of many parameter sets on `threads` threads (0 = all cores), GIL released; "
            "a failed set is reported in status/errors and does not stop the batch");

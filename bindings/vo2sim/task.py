@@ -157,12 +157,15 @@ class BatchResult:
 #: The settings and their defaults (from the C++ core): load_W, num_cycles, averaging_cycle (-1 =
 #: the last), integrator (cvode | cpodes | rkmerson), relative_tolerance and absolute_tolerance
 #: (CVODE), accuracy (Simbody's integrators), max_step_s, max_steps_per_segment,
-#: fascicle_velocity_tolerance_factor (CVODE's relative tolerance on fascicle velocities).
+#: fascicle_velocity_tolerance_factor (CVODE's relative tolerance on fascicle velocities),
+#: restart_step_s (CVODE's first step after a stop), right_hand_side (compiled | simbody),
+#: effective_excitation (exact | integrated) and locate_rise_fall_switches (docs/knee_task.md).
 DEFAULT_SETTINGS = dict(_core.knee_task_default_settings())
 
 
 def _settings(load_W, num_cycles, averaging_cycle, integrator, relative_tolerance, absolute_tolerance,
-              accuracy, max_step_s, max_steps_per_segment, fascicle_velocity_tolerance_factor) -> dict:
+              accuracy, max_step_s, max_steps_per_segment, fascicle_velocity_tolerance_factor, restart_step_s,
+              right_hand_side, effective_excitation, locate_rise_fall_switches) -> dict:
     for name, v in (("num_cycles", num_cycles), ("averaging_cycle", averaging_cycle),
                     ("max_steps_per_segment", max_steps_per_segment)):
         if isinstance(v, float) and not v.is_integer():
@@ -171,7 +174,10 @@ def _settings(load_W, num_cycles, averaging_cycle, integrator, relative_toleranc
                 integrator=str(integrator), relative_tolerance=float(relative_tolerance),
                 absolute_tolerance=float(absolute_tolerance), accuracy=float(accuracy),
                 max_step_s=float(max_step_s), max_steps_per_segment=int(max_steps_per_segment),
-                fascicle_velocity_tolerance_factor=float(fascicle_velocity_tolerance_factor))
+                fascicle_velocity_tolerance_factor=float(fascicle_velocity_tolerance_factor),
+                restart_step_s=float(restart_step_s), right_hand_side=str(right_hand_side),
+                effective_excitation=str(effective_excitation),
+                locate_rise_fall_switches=bool(locate_rise_fall_switches))
 
 
 _DEFAULTS = DEFAULT_SETTINGS

@@ -14,11 +14,14 @@ set(VO2SIM_CPP_TESTS
   test_knee_model_files
   test_muscle_force
   test_knee_task
+  test_knee_joint_dynamics
+  test_effective_excitation
   test_energetics_models)
 foreach(t IN LISTS VO2SIM_CPP_TESTS)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE vo2sim::vo2sim GTest::gtest GTest::gtest_main)
-  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # plugin/src too: some tests check internal numerics (e.g. the exponential integral).
+  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/plugin/src)
   target_compile_definitions(${t} PRIVATE VO2SIM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()

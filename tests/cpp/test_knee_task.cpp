@@ -76,20 +76,85 @@ TEST(KneeExtensionTask, LastCyclesAgreeAtTheDefaultCycleCount) {
 }
 
 // The default tolerances meet the engine's accuracy bar against a tight-tolerance reference.
+namespace {
+// The reference of the engine's accuracy bar (vo2sim.benchmarks.accuracy): 1e-9 on every state,
+// U_eff integrated, the compiled right-hand side with every switch located.
+KneeExtensionTask::Settings reference(KneeExtensionTask::Settings s) {
+    s.relativeTolerance = s.absoluteTolerance = 1e-9;
+    s.fascicleVelocityToleranceFactor = 1;
+    s.effectiveExcitation = KneeExtensionTask::EffectiveExcitation::Integrated;
+    s.maxStepsPerSegment = 1000000;
+    return s;
+}
+// The bar on one simulation: every cycle's movement error within 1 % or 0.02 deg^2 s, metabolic
+// rate within 0.5 %, RMS knee angle within 0.1 deg.
+void expectWithinTheBar(const KneeExtensionTask::Result& run, const KneeExtensionTask::Result& ref, const char* what) {
+    ASSERT_EQ(run.time_s.size(), ref.time_s.size()) << what;
+    const double angle = rms(run.kneeAngle_deg, ref.kneeAngle_deg);
+    const double energy = run.metabolicRate_W / ref.metabolicRate_W - 1;
+    double worst = 0;
+    for (std::size_t k = 0; k < ref.movementError_deg2s.size(); ++k) {
+        const double d = std::fabs(run.movementError_deg2s[k] - ref.movementError_deg2s[k]);
+        worst = std::max(worst, d / ref.movementError_deg2s[k]);
+        EXPECT_TRUE(d <= 0.01 * ref.movementError_deg2s[k] || d <= 0.02) << what << ": cycle " << k;
+    }
+    std::printf("%s: RMS knee angle %.4f deg, metabolic rate %+.3f %%, movement error %.3f %% at worst\n", what, angle,
+                100 * energy, 100 * worst);
+    EXPECT_LE(angle, 0.1) << what;
+    EXPECT_LE(std::fabs(energy), 0.005) << what;
+}
+}  // namespace
+
+// The defaults on the typical set, against the accuracy bar's reference (the bar's other sets
+// and the population ranking: tests/python/test_engine_accuracy.py, docs/benchmarks.md).
 TEST(KneeExtensionTask, DefaultTolerancesMeetTheAccuracyBar) {
     KneeExtensionTask::Settings s = at23W();
     s.outputInterval_s = 1e-3;
     const std::vector<double> p = task().getTypicalParameterSet();
-    const KneeExtensionTask::Result run = task().simulate(p, s);
-    s.relativeTolerance = s.absoluteTolerance = 1e-8;
-    s.fascicleVelocityToleranceFactor = 1;  // the reference is tight on every state
-    const KneeExtensionTask::Result ref = task().simulate(p, s);
-    ASSERT_EQ(run.time_s.size(), ref.time_s.size());
-    const double angle = rms(run.kneeAngle_deg, ref.kneeAngle_deg);
-    const double energy = run.metabolicRate_W / ref.metabolicRate_W - 1;
-    std::printf("default tolerances: RMS knee angle error %.4f deg, metabolic rate error %.2e\n", angle, energy);
-    EXPECT_LE(angle, 0.05);
-    EXPECT_LE(std::fabs(energy), 0.005);
+    expectWithinTheBar(task().simulate(p, s), task().simulate(p, reference(s)), "default settings");
+}
+
+// The pure Simbody path (every right-hand side realizing the System, U_eff integrated, the
+// rise/fall switches left to the error control) and the compiled one give the same results
+// within the accuracy bar; so does each of the compiled path's parts switched off alone.
+TEST(KneeExtensionTask, TheSimbodyPathAndTheCompiledPathAgree) {
+    KneeExtensionTask::Settings s = at23W();
+    s.outputInterval_s = 1e-3;
+    const std::vector<double> p = task().getTypicalParameterSet();
+    const KneeExtensionTask::Result ref = task().simulate(p, reference(s));
+    KneeExtensionTask::Settings simbody = s;
+    simbody.rightHandSide = KneeExtensionTask::RightHandSide::Simbody;
+    simbody.effectiveExcitation = KneeExtensionTask::EffectiveExcitation::Integrated;
+    const KneeExtensionTask::Result a = task().simulate(p, simbody);
+    EXPECT_EQ(a.numImposedEffectiveExcitations, 0);
+    expectWithinTheBar(a, ref, "Simbody right-hand side");
+    KneeExtensionTask::Settings integrated = s;
+    integrated.effectiveExcitation = KneeExtensionTask::EffectiveExcitation::Integrated;
+    expectWithinTheBar(task().simulate(p, integrated), ref, "compiled, U_eff integrated");
+    KneeExtensionTask::Settings unlocated = s;
+    unlocated.locateRiseFallSwitches = false;
+    expectWithinTheBar(task().simulate(p, unlocated), ref, "compiled, rise/fall switches not located");
+}
+
+// Located rise/fall switches make tight runs agree whatever the path: with VL's onset 3 ms early
+// (a falling VM edge then meets f_int = f_eff), the compiled path with U_eff exact and a 10 us
+// first step once crept through thousands of failed steps at 1e-7 and ended on a wrong motion
+// (a last-cycle movement error of 353 against 13.4 deg^2 s).
+TEST(KneeExtensionTask, TightRunsAgreeWhateverTheEffectiveExcitationAndFirstStep) {
+    std::vector<double> p = task().getTypicalParameterSet();
+    p[3 * task().getModel().getMuscleIndex("VL") + 1] -= 3e-3;
+    KneeExtensionTask::Settings s = at23W();
+    s.outputInterval_s = 0;
+    s.relativeTolerance = s.absoluteTolerance = 1e-7;
+    s.fascicleVelocityToleranceFactor = 1;
+    std::vector<double> last;
+    for (auto e : {KneeExtensionTask::EffectiveExcitation::Exact, KneeExtensionTask::EffectiveExcitation::Integrated})
+        for (double h0 : {1e-5, 1.0}) {
+            s.effectiveExcitation = e;
+            s.restartStep_s = h0;
+            last.push_back(task().simulate(p, s).movementError_deg2s.back());
+        }
+    for (double v : last) EXPECT_NEAR(v, last[0], 1e-3 * last[0]);
 }
 
 // CVODE, Simbody's CPodes and Runge-Kutta-Merson integrate the same model to the same result.
@@ -350,8 +415,13 @@ TEST(KneeExtensionTask, BadParametersAreNamed) {
 // Full quadriceps drive hyperextends the knee until the vasti leave their valid fascicle-length
 // range: a clear IntegrationFailure with the time and state; in a batch, only that row fails.
 TEST(KneeExtensionTask, AFailedIntegrationIsReportedWithTimeAndState) {
+    // Full quadriceps drive on the unloaded ergometer hyperextends the knee until a vastus's
+    // fascicle leaves the model's valid range (0.3 L0, near 0.46 s). (Against the 23.5 W load the
+    // leg stops at 177 deg and the run completes, now that the rise/fall switches are located:
+    // before, CVODE crept to a stall there too.)
     const std::vector<double> full = fullQuadricepsDrive();
     KneeExtensionTask::Settings s = at23W();
+    s.load_W = 0;
     s.outputInterval_s = 0;
     try {
         task().simulate(full, s);

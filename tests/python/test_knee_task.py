@@ -60,12 +60,22 @@ def test_parameters_from_pulses_and_the_quadriceps_form(task):
 
 def test_a_python_function_is_an_excitation(task):
     """The slow path: a callable u(t). A constant function reproduces the built-in constant
-    bit for bit; a value outside [0, 1] is an error naming the time."""
+    bit for bit when U_eff is integrated for both (a function's breakpoints are unknown, so its
+    U_eff is always integrated), and within the accuracy bar against the constant's exact U_eff;
+    a value outside [0, 1] is an error naming the time."""
     const = {c: _core.Excitation.constant(0.1) for c in QUADRICEPS}
     func = {c: (lambda t: 0.1) for c in QUADRICEPS}
-    a = task.simulate(excitations=const, num_cycles=1, output_interval_s=0)
-    b = task.simulate(excitations=func, num_cycles=1, output_interval_s=0)
+    a = task.simulate(excitations=const, num_cycles=1, output_interval_s=0, effective_excitation="integrated")
+    b = task.simulate(excitations=func, num_cycles=1, output_interval_s=0, effective_excitation="integrated")
     assert a.metabolic_rate_W == b.metabolic_rate_W > 0
+    # By default only the built-in (piecewise-constant) excitations get U_eff in closed form: the
+    # nine unexcited muscles here, not the four functions.
+    exact = task.simulate(excitations=const, num_cycles=1, output_interval_s=0)
+    mixed = task.simulate(excitations=func, num_cycles=1, output_interval_s=0)
+    assert exact.integrator_statistics["imposed_effective_excitations"] == 13
+    assert mixed.integrator_statistics["imposed_effective_excitations"] == 9
+    assert exact.metabolic_rate_W == pytest.approx(b.metabolic_rate_W, rel=5e-3)
+    assert mixed.metabolic_rate_W == pytest.approx(b.metabolic_rate_W, rel=5e-3)
     with pytest.raises(vo2sim.InvalidParameterError, match=r"value at t = .* must be in \[0, 1\]"):
         task.simulate(excitations={"VL": lambda t: 2.0 if t > 0.2 else 0.0}, num_cycles=1, output_interval_s=0)
     with pytest.raises(vo2sim.InvalidParameterError, match="exactly one"):
@@ -202,18 +212,18 @@ def test_the_opensim_baseline_is_never_imported_with_vo2sim():
 
 
 def test_a_failed_simulation_raises_with_time_and_state_and_a_batch_reports_it(task):
-    """Full quadriceps drive hyperextends the knee past the vasti's valid range (the C++ tests
-    cover the integrators); from Python the error carries the time, state and state names, and
-    in a batch only that row fails."""
+    """Full quadriceps drive on the unloaded ergometer hyperextends the knee past the vasti's
+    valid range (the C++ tests cover the integrators); from Python the error carries the time,
+    state and state names, and in a batch only that row fails."""
     full = np.zeros(39)
     for j, code in enumerate(task.muscle_codes):
         if code in QUADRICEPS:
             full[3 * j], full[3 * j + 2] = 1.0, 1.0
     with pytest.raises(vo2sim.IntegrationError) as err:
-        task.simulate(full, load_W=23.5, output_interval_s=0)
+        task.simulate(full, load_W=0.0, output_interval_s=0)
     e = err.value
     assert 0 < e.time_s < 3.0 and len(e.state) == len(e.state_names) and e.state_names[0] == "knee_angle_r"
     assert "valid" in str(e)  # says why: a fascicle left its valid range
-    b = task.simulate_batch(np.vstack([task.typical_parameters(), full]), load_W=23.5)
+    b = task.simulate_batch(np.vstack([task.typical_parameters(), full]), load_W=0.0)
     assert list(b.status) == [0, 1] and np.isnan(b.metabolic_rate_W[1]) and "valid" in b.errors[1]
     assert np.isfinite(b.metabolic_rate_W[0])

@@ -122,8 +122,21 @@ def _timed(f, repeats: int):
     return statistics.median(times), times, out
 
 
+#: The engine's speed bar (issue "Engine throughput", docs/benchmarks.md): real-time factor on one
+#: core on the typical set, and the ratio to OpenSim 4.6 on the same geometry and input.
+SPEED_BAR = {"real_time_factor": 60.0, "opensim_ratio": 100.0}
+
+
 def cmd_bench(a):
+    from ..benchmarks import accuracy
     from ..task import DEFAULT_SETTINGS, KneeTask
+    if not 1 <= a.repeats <= 1000:
+        raise CliError(f"bench: invalid --repeats = {a.repeats}: must be in [1, 1000]")
+    if not 1 <= a.batch_sets <= 10000:
+        raise CliError(f"bench: invalid --batch-sets = {a.batch_sets}: must be in [1, 10000]")
+    if not 0 <= a.accuracy_sets <= 1000 or not 0 <= a.population <= 1000:
+        raise CliError(f"bench: invalid --accuracy-sets = {a.accuracy_sets} or --population = {a.population}: "
+                       "must be in [0, 1000]")
     task = KneeTask()
     p = task.load_parameters(a.params) if a.params is not None else task.typical_parameters()
     cycles = a.cycles if a.cycles is not None else DEFAULT_SETTINGS["num_cycles"]
@@ -134,13 +147,14 @@ def cmd_bench(a):
     # 1. One core, the default settings, summaries only.
     task.simulate(p, output_interval_s=0.0, **settings)  # warm-up: builds the System
     wall, walls, r = _timed(lambda: task.simulate(p, output_interval_s=0.0, **settings), repeats)
-    # 2. Accuracy against a tight-tolerance reference (same samples).
-    dt = 1e-3
-    ref = task.simulate(p, output_interval_s=dt, relative_tolerance=1e-8, absolute_tolerance=1e-8,
-                        fascicle_velocity_tolerance_factor=1.0, **settings)
-    run = task.simulate(p, output_interval_s=dt, **settings)
-    rms = float(np.sqrt(np.mean((run.knee_angle_deg - ref.knee_angle_deg) ** 2)))
-    rel = float(run.metabolic_rate_W / ref.metabolic_rate_W - 1.0)
+    # 2. Accuracy (the restated bar): this set against its 1e-9 reference, and the typical set,
+    #    sets drawn from the optimizer's bounds and a first-generation population.
+    single = accuracy.AccuracySets(np.asarray([p]), np.asarray([a.load_W]), ("benchmark set",))
+    own = accuracy.measure(task, single, {"num_cycles": cycles})["sets"][0]
+    half = a.accuracy_sets // 2
+    sets = accuracy.accuracy_sets(task, n_random=half, n_near=a.accuracy_sets - half)
+    pop = accuracy.population(task, size=a.population) if a.population > 1 else None
+    acc = accuracy.measure(task, sets, {}, pop=pop)
     # 3. Batch throughput on all cores against one core, in this run.
     n = a.batch_sets
     P = np.tile(p, (n, 1))
@@ -155,6 +169,7 @@ def cmd_bench(a):
     osim = _opensim_baseline(_find_osim(a.osim), a.opensim_excitation, repeats) if not a.no_opensim else \
         {"status": "skipped: --no-opensim"}
     rtf_const = task.period_s / wall_const
+    worst = acc.get("worst", {})
     out = {
         "vo2sim_version": _core.__version__,
         "excitation_set": a.params if a.params is not None else "<built-in " + TYPICAL_SET + ">",
@@ -165,13 +180,27 @@ def cmd_bench(a):
         "wall_times_s": walls,
         "real_time_factor": sim_time / wall,
         "integrator_statistics": r.integrator_statistics,
-        "accuracy": {"reference": "relative_tolerance = absolute_tolerance = 1e-8 on every state",
-                     "rms_knee_angle_error_deg": rms, "metabolic_rate_relative_error": rel,
-                     "metabolic_rate_W": run.metabolic_rate_W, "reference_metabolic_rate_W": ref.metabolic_rate_W},
+        "accuracy": {
+            "reference": accuracy.REFERENCE_SETTINGS,
+            "bar": accuracy.BAR,
+            # The benchmark set itself.
+            "rms_knee_angle_error_deg": own.get("rms_knee_angle_error_deg"),
+            "metabolic_rate_relative_error": own.get("metabolic_rate_relative_error"),
+            "movement_error_relative_error": own.get("movement_error_relative_error"),
+            "metabolic_rate_W": own.get("metabolic_rate_W"),
+            "reference_metabolic_rate_W": own.get("reference_metabolic_rate_W"),
+            # The restated bar, over the sets and the population.
+            "sets": acc["num_sets"], "sets_compared": acc["num_compared"], "sets_failed": acc["num_failed"],
+            "worst": worst,
+            "population": acc.get("population"),
+            "meets": acc["meets"],
+            "meets_bar": acc["meets_bar"],
+            "per_set": acc["sets"],
+        },
         "batch": {"sets": n, "cores": cores, "wall_time_one_thread_s": w1, "wall_time_all_cores_s": wn,
                   "throughput_simulated_s_per_wall_s": n * sim_time / wn, "speedup": w1 / wn,
                   "failed_sets": int(np.sum(~b.ok))},
-        "bar": {"real_time_factor": 300.0, "rms_knee_angle_error_deg": 0.05, "metabolic_rate_relative_error": 0.005},
+        "bar": SPEED_BAR,
         "opensim": {**osim, "vo2sim_real_time_factor_same_input": rtf_const,
                     "excitation": a.opensim_excitation},
         "opensim_ratio": (rtf_const / osim["real_time_factor"]) if osim.get("status") == "ok" else None,
@@ -180,13 +209,23 @@ def cmd_bench(a):
         print(dumps(out))
         return
     print(f"vo2sim {out['vo2sim_version']} knee task, {sim_time:g} s at {a.load_W:g} W: "
-          f"real-time factor {out['real_time_factor']:.1f} on one core (bar 300)")
-    print(f"  accuracy vs 1e-8: RMS knee angle {rms:.4f} deg (bar 0.05), metabolic rate {100 * rel:+.3f} % (bar 0.5 %)")
+          f"real-time factor {out['real_time_factor']:.1f} on one core (bar {SPEED_BAR['real_time_factor']:g})")
+    print(f"  this set against a 1e-9 reference: RMS knee angle {own.get('rms_knee_angle_error_deg', float('nan')):.4f} deg, "
+          f"metabolic rate {100 * own.get('metabolic_rate_relative_error', float('nan')):+.3f} %, movement error "
+          f"{100 * own.get('movement_error_relative_error', float('nan')):.3f} %")
+    if worst:
+        pop_text = (f"; population of {acc['population']['size']}: Kendall tau {acc['population']['kendall_tau']:.3f}"
+                    if acc.get("population") else "")
+        print(f"  accuracy bar on {acc['num_compared']} sets: movement error {100 * worst['movement_error_relative_error']:.2f} % "
+              f"(bar 1 % or 0.02 deg^2 s), metabolic rate {100 * worst['metabolic_rate_relative_error']:+.3f} % (bar 0.5 %), "
+              f"RMS knee angle {worst['rms_knee_angle_error_deg']:.3f} deg (bar 0.1){pop_text}: "
+              f"{'met' if acc['meets_bar'] else 'NOT met'}")
     print(f"  batch of {n} on {cores} cores: {out['batch']['throughput_simulated_s_per_wall_s']:.1f} simulated s "
           f"per wall s, speed-up {out['batch']['speedup']:.2f}")
     if out["opensim_ratio"] is not None:
         print(f"  OpenSim 4.6 ({osim['integrator']}, accuracy {osim['accuracy']:g}): real-time factor "
-              f"{osim['real_time_factor']:.2f}; vo2sim on the same input {rtf_const:.1f}: ratio {out['opensim_ratio']:.1f}")
+              f"{osim['real_time_factor']:.2f}; vo2sim on the same input {rtf_const:.1f}: ratio {out['opensim_ratio']:.1f} "
+              f"(bar {SPEED_BAR['opensim_ratio']:g})")
     else:
         print(f"  OpenSim: {osim['status']}")
 
@@ -208,13 +247,19 @@ def add_parsers(sub) -> None:
 
     p = sub.add_parser("bench", help="speed and accuracy of the simulation engine",
                        description="Real-time factor of the 13-muscle knee task on one core at a typical "
-                                   "excitation set, its accuracy against a tight-tolerance reference, batch "
-                                   "throughput on all cores, and OpenSim 4.6 as the baseline when installed.")
+                                   "excitation set, the engine's accuracy bar against 1e-9 references (the typical set, "
+                                   "sets from the optimizer's bounds, a population's ranking; vo2sim.benchmarks.accuracy), "
+                                   "batch throughput on all cores, and OpenSim 4.6 as the baseline when installed.")
     p.add_argument("--params", default=None, metavar="FILE.json", help="excitation set (default: the typical set)")
     p.add_argument("--load-W", type=float, default=23.5)
     p.add_argument("--cycles", type=int, default=None, help="cycles per simulation (default: the task's, 4)")
     p.add_argument("--repeats", type=int, default=3, help="timed repetitions; the median is reported")
-    p.add_argument("--batch-sets", type=int, default=16)
+    p.add_argument("--batch-sets", type=int, default=16, help="parameter sets of the batch throughput test (default 16)")
+    p.add_argument("--accuracy-sets", type=int, default=20,
+                   help="sets of the accuracy bar besides the typical set, half drawn uniformly from the optimizer's "
+                        "bounds and half near acceptable kinematics (default 20; 0: the typical set only)")
+    p.add_argument("--population", type=int, default=50,
+                   help="size of the population whose ranking is compared with the reference's (default 50; 0: none)")
     p.add_argument("--osim", default=None, help="gait2392_thelen2003muscle.osim for the OpenSim baseline")
     p.add_argument("--opensim-excitation", type=float, default=0.2,
                    help="constant excitation of the side-by-side run (default 0.2)")

@@ -22,6 +22,9 @@ public:
     double calcValue(double q) const;
     double calcDerivative(double q) const;
     void calcValueAndDerivative(double q, double& value, double& derivative) const;
+    /// d^2f/dq^2 (0 for constant and linear functions; the spline's piecewise-linear second
+    /// derivative).
+    double calcSecondDerivative(double q) const;
     /// True if it does not depend on q.
     bool isConstant() const { return m_kind == Kind::Constant || (m_kind == Kind::Linear && m_slope == 0); }
     double getConstantValue() const { return m_value; }

@@ -37,6 +37,11 @@ public:
     /// Power absorbed by the ergometer, -F . v_ankle (W, >= 0); needs Stage::Velocity.
     double calcAbsorbedPower(const SimTK::State& state) const;
     const SimTK::Vec3& getAnkleStation() const { return m_ankle; }
+    /// Unit direction of the force in the shank frame (perpendicular to the shank's long axis
+    /// in the sagittal plane, opposing extension).
+    const SimTK::UnitVec3& getDirection() const { return m_direction; }
+    /// The law's constant c.
+    double getConstant() const { return m_constant; }
 
     // Force::Custom::Implementation
     void calcForce(const SimTK::State& state, SimTK::Vector_<SimTK::SpatialVec>& bodyForces,

@@ -60,6 +60,28 @@ public:
         RungeKuttaMerson  ///< Simbody's RungeKuttaMersonIntegrator (explicit, error controlled)
     };
 
+    /// How CVODE's right-hand side is evaluated (Settings::rightHandSide).
+    enum class RightHandSide {
+        /// The leg's equation of motion in closed form (KneeJointDynamics) and the muscles and
+        /// path geometry evaluated directly: no Simbody State is realized per evaluation. Equal to
+        /// Simbody's dynamics to round-off (tests/cpp/test_knee_joint_dynamics.cpp).
+        Compiled,
+        /// Every evaluation realizes the Simbody System to Stage::Acceleration (the muscles as
+        /// Tsianos2012MuscleForce elements): the reference path.
+        Simbody
+    };
+    /// How the lumped muscles' effective excitation U_eff is obtained (Settings::effectiveExcitation).
+    enum class EffectiveExcitation {
+        /// Between the stops of a piecewise-constant excitation (the study's pulses) U_eff has a
+        /// closed form (Tsianos2012LumpedRecruitment::ConstantExcitationResponse): it is imposed,
+        /// and its state entry is left out of the integration. With CVODE and the compiled
+        /// right-hand side; elsewhere, and for a muscle whose excitation has sloped pieces, U_eff
+        /// is integrated (Result::numImposedEffectiveExcitations counts the imposed ones).
+        Exact,
+        /// U_eff integrated as a state, as any other.
+        Integrated
+    };
+
     struct Settings {
         /// Ergometer load P_erg (W): the mean power of the ergometer law (study loads 0, 11,
         /// 23.5, 35.5, 47 W).
@@ -71,11 +93,27 @@ public:
         /// Cycle (0-based) whose mean rates are reported; -1 = the last.
         int averagingCycle = -1;
         Integrator integrator = Integrator::Cvode;
+        /// CVODE's right-hand side (Simbody's integrators always realize the System).
+        RightHandSide rightHandSide = RightHandSide::Compiled;
+        /// U_eff exact where its excitation is piecewise constant (CVODE with the compiled
+        /// right-hand side).
+        EffectiveExcitation effectiveExcitation = EffectiveExcitation::Exact;
+        /// With CVODE and the compiled right-hand side: hold each motor unit's rise/fall branch
+        /// of its firing-rate time constant (Tsianos2012Muscle::Inputs::riseFall) and stop where
+        /// f_int and f_eff cross (root finding), so that the right-hand side is smooth between
+        /// stops. Without it, the jump of df_int/dt where they cross at an excitation edge made
+        /// CVODE creep through thousands of failed steps at tight tolerances, and once land on a
+        /// wrong solution (docs/benchmarks.md).
+        bool locateRiseFallSwitches = true;
         /// CVODE relative tolerance, and the absolute tolerance as a fraction of each state's
-        /// typical magnitude. The defaults meet RMS knee-angle error <= 0.05 deg and metabolic
-        /// rate error <= 0.5 % against a 1e-8 reference (test_knee_task, docs/benchmarks.md).
-        double relativeTolerance = 2e-5;
-        double absoluteTolerance = 2e-5;
+        /// typical magnitude. The defaults are the loosest that meet the engine's accuracy bar
+        /// (vo2sim.benchmarks.accuracy: every cycle's movement error within 1 % or 0.02 deg^2 s,
+        /// metabolic rate within 0.5 %, RMS knee angle within 0.1 deg of a 1e-9 reference, on the
+        /// typical set and 20 sets from the optimizer's bounds); measured by
+        /// scripts/benchmarks/tolerance_scan.py: at 3e-5, 0.71 %, 0.08 % and 0.027 deg at worst,
+        /// at 5e-5 one set's movement error 1.01 % (docs/benchmarks.md).
+        double relativeTolerance = 3e-5;
+        double absoluteTolerance = 3e-5;
         /// Accuracy of Simbody's integrators (CPodes, RungeKuttaMerson).
         double accuracy = 2e-5;
         /// CVODE's relative tolerance on the fascicle velocities, as a multiple of
@@ -89,6 +127,15 @@ public:
         double fascicleVelocityToleranceFactor = 100;
         /// Largest step (s); 0 = no limit.
         double maxStep_s = 0;
+        /// CVODE's first step after every stop (pulse edge, cycle boundary, switching angle), at
+        /// most the last step before it (s). BDF restarts at first order, and the step must
+        /// resolve the new transient: U_eff's time constant at a full rising edge is 1.1 ms, and
+        /// an order-1 step of h on it errs by about (h / T_U)^2 / 2 of the jump, below the
+        /// relative tolerance for h = 1e-5 s. Measured on the typical set at tolerance 1e-4
+        /// against a 1e-9 reference: 1e-5 gives 0.045 deg RMS and -0.13 % metabolic rate with
+        /// 2565 steps; the last step alone (up to milliseconds), 0.18 deg and -0.50 %, in 2375
+        /// steps but more right-hand sides and Jacobians (docs/benchmarks.md).
+        double restartStep_s = 1e-5;
         /// Sampling interval of the time series (s); 0 = no time series (summaries only).
         double outputInterval_s = 0.01;
         /// Internal steps allowed between two stops (a segment takes a few hundred). A set that
@@ -143,6 +190,8 @@ public:
         std::vector<MuscleResult> muscles;
         /// Integrator statistics.
         long numSteps = 0, numRhsEvaluations = 0, numJacobianEvaluations = 0, numRestarts = 0;
+        /// Muscles whose effective excitation was imposed in closed form (Settings::effectiveExcitation).
+        int numImposedEffectiveExcitations = 0;
         /// With Settings::recordSteps: the time (s) reached by each internal step, and the time
         /// of each restart (a stop at an excitation edge or cycle boundary, or a crossing of a
         /// switching angle of the path geometry); empty otherwise.
@@ -216,6 +265,10 @@ public:
     static void validateSettings(const Settings& settings);
     static Integrator parseIntegrator(const std::string& name);  ///< cvode | cpodes | rkmerson
     static std::string getIntegratorName(Integrator integrator);
+    static RightHandSide parseRightHandSide(const std::string& name);  ///< compiled | simbody
+    static std::string getRightHandSideName(RightHandSide rhs);
+    static EffectiveExcitation parseEffectiveExcitation(const std::string& name);  ///< exact | integrated
+    static std::string getEffectiveExcitationName(EffectiveExcitation e);
 
 private:
     class Simulator;

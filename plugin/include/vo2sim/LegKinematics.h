@@ -41,6 +41,10 @@ public:
     const KneeModel& getModel() const { return m_model; }
 
     Pose calcBodyPose(int body, double q) const;
+    /// The shank's pose in the base frame with its first and second derivatives with respect
+    /// to q (d^2R/dq^2 and d^2p/dq^2, through the joint functions' second derivatives): what
+    /// the leg's inertia and its velocity-dependent forces need (KneeJointDynamics).
+    void calcShankPoseAndCurvature(double q, Pose& pose, SimTK::Mat33& ddR, SimTK::Vec3& ddp) const;
     /// Location of a point fixed in `body` (body frame), in the base frame.
     SimTK::Vec3 calcStationLocation(int body, const SimTK::Vec3& station, double q) const;
     /// Musculotendon path length (m).

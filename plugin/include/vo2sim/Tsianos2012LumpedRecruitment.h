@@ -40,6 +40,37 @@ public:
 
     /// Time constant T_U (s) of the effective excitation for the current error U - U_eff.
     double calcExcitationTimeConstant(double U, double Ueff, double U2) const;
+
+    /** U_eff(t0 + dt) while the excitation U stays constant, in closed form: the exact solution
+     * of dU_eff/dt = (U - U_eff)/T_U from U_eff(t0).
+     *
+     * Rising (U >= U_eff), with E = U - U_eff and a = ln(b T_rise) (b: the base factor, 1000/s),
+     * T_U = T_rise e^(-a E), so d(aE)/dt = -(aE) e^(aE) / T_rise, which separates into
+     *     E1(a E(t0 + dt)) = E1(a E(t0)) + dt / T_rise,
+     * E1 the exponential integral; aE is recovered by inverting E1. Falling (U < U_eff),
+     *     U_eff(t0 + dt) = U + (U_eff(t0) - U) exp(-dt / T_fall).
+     * U_eff approaches U without crossing it, so the branch holds for the whole interval. A
+     * piecewise-constant excitation (the study's pulses) thus needs no U_eff state: the
+     * knee task imposes it (docs/knee_task.md). Checked against a 1e-12 solution of the ODE
+     * over the whole amplitude range, rising and falling (tests/cpp/test_effective_excitation.cpp). */
+    class ConstantExcitationResponse {
+    public:
+        /// U_eff (0..1) after dt >= 0 s.
+        double calcValue(double dt) const;
+        double getExcitation() const { return m_U; }
+        bool isRising() const { return m_rising; }
+    private:
+        friend class Tsianos2012LumpedRecruitment;
+        double m_U = 0, m_Ueff0 = 0;
+        bool m_rising = false;
+        double m_a = 1, m_E1at0 = 0, m_inverseTrise = 0, m_inverseTfall = 0;
+    };
+    /// True if the rising time constant falls with the error (b T_rise(U2) > 1), as the closed
+    /// form needs; false only for coefficient files far from the published ones.
+    bool hasClosedFormResponse(double U2) const;
+    /// The response from U_eff = Ueff0 to a constant excitation U, for fast threshold U2;
+    /// requires hasClosedFormResponse(U2) (throws InvalidParameter otherwise).
+    ConstantExcitationResponse calcConstantExcitationResponse(double U, double Ueff0, double U2) const;
     /// Frequency-distribution weight of the slow lumped unit.
     double calcSlowWeight(double Ueff, double U2) const;
     /// Frequency-distribution weight of the fast lumped unit.

@@ -8,6 +8,7 @@
 #include "vo2sim/Tsianos2012LumpedRecruitment.h"
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -72,10 +73,21 @@ public:
         double maxLengthFactor = 0.95;
     };
 
-    /// What the environment imposes: excitation (0..1) and musculotendon length (m).
+    /// What the environment imposes: excitation (0..1) and musculotendon length (m), and, for
+    /// lumped recruitment, optionally the effective excitation U_eff (0..1) instead of its state:
+    /// a driver that knows U_eff in closed form (a piecewise-constant excitation,
+    /// Tsianos2012LumpedRecruitment::ConstantExcitationResponse) imposes it, and the state's
+    /// derivative is then 0. NaN (the default): U_eff is the state's.
+    /// `riseFall`, if given, holds each motor unit's branch of the rise/fall time constant
+    /// (+1 rising, -1 falling; getNumUnits() values) instead of choosing it from the state
+    /// (rising while f_int >= f_eff): the derivative of f_int jumps where the two cross, and a
+    /// driver that locates those crossings (root finding) and switches the branch there keeps
+    /// the right-hand side smooth between them, as it does at excitation edges.
     struct Inputs {
         double excitation = 0;
         double musculotendonLength = 0;
+        double effectiveExcitation = std::numeric_limits<double>::quiet_NaN();
+        const signed char* riseFall = nullptr;
     };
 
     /// Per-fiber-type results at one instant.
@@ -117,6 +129,11 @@ public:
     const Options& getOptions() const { return m_options; }
     const FiberTypeDatabase& getFiberTypes() const { return m_db; }
     const Tsianos2012Energetics& getEnergetics() const { return m_energetics; }
+    const Tsianos2012LumpedRecruitment& getLumpedRecruitment() const { return m_lumped; }
+    /// Index of U_eff in the state (lumped recruitment), -1 without one.
+    int getEffectiveExcitationIndex() const { return m_iUeff; }
+    /// The fast fibres' recruitment threshold U2 = Ur x slow fraction.
+    double getFastThreshold() const { return m_U2; }
     const std::string& getName() const { return m_params.name; }
 
     double getMaxIsometricForce() const { return m_F0; }      ///< F0 (N)
@@ -139,6 +156,9 @@ public:
     /// Typical magnitude of each state, for absolute integration tolerances.
     const std::vector<double>& getStateScales() const { return m_stateScales; }
     int getNumUnits() const { return int(m_units.size()); }
+    /// The firing envelope f_env (f0.5 units) that excitation U gives motor unit `unit`: 0 below
+    /// its threshold, fmin + (fmax - fmin)(U - U_th)/(1 - U_th) from it.
+    double calcFiringEnvelope(int unit, double U) const;
     /// The distinct excitation levels at which a motor unit (or lumped unit) is recruited: the
     /// firing envelope jumps from 0 to fmin there, so an integrator should restart when a
     /// prescribed excitation crosses one (MuscleExperiment does).
@@ -186,6 +206,12 @@ public:
                         Outputs* out = nullptr) const;
     /// Outputs at inputs and state y.
     Outputs calcOutputs(const Inputs& in, const double* y) const;
+    /// The tendon force F_SE (N) alone at musculotendon length L_MT (m) and state y: what
+    /// calcDerivatives reports as Outputs::tendonForce, at a fraction of the cost (it depends
+    /// on the fascicle length only).
+    double calcTendonForce(double musculotendonLength, const double* y) const {
+        return m_F0 * m_db.getTissue().calcTendonForce((musculotendonLength - y[0]) / m_L0T);
+    }
     /// Throws InvalidParameter if the excitation is not in [0, 1] or the length is not finite
     /// and positive.
     void validateInputs(const Inputs& in, const std::string& where) const;

@@ -123,6 +123,9 @@ public:
     /// the muscle's valid domain (zdot is then not set).
     int calcZDerivatives(double excitation, double length, double speed, const double* z, double* zdot,
                          Tsianos2012Muscle::Outputs* outputs = nullptr) const;
+    /// The same with all of the muscle's inputs (an imposed effective excitation among them).
+    int calcZDerivatives(const Tsianos2012Muscle::Inputs& inputs, double speed, const double* z, double* zdot,
+                         Tsianos2012Muscle::Outputs* outputs = nullptr) const;
 
     /// @name Results (Stage::Velocity)
     /// @{

@@ -141,9 +141,18 @@ const Tsianos2012MuscleForce::Results& Tsianos2012MuscleForce::getResults(const 
 
 int Tsianos2012MuscleForce::calcZDerivatives(double u, double length, double speed, const double* z, double* zdot,
                                              Tsianos2012Muscle::Outputs* outputs) const {
+    Tsianos2012Muscle::Inputs in;
+    in.excitation = u;
+    in.musculotendonLength = length;
+    return calcZDerivatives(in, speed, z, zdot, outputs);
+}
+
+int Tsianos2012MuscleForce::calcZDerivatives(const Tsianos2012Muscle::Inputs& in, double speed, const double* z,
+                                             double* zdot, Tsianos2012Muscle::Outputs* outputs) const {
+    const double u = in.excitation;
     Tsianos2012Muscle::Outputs local;
     Tsianos2012Muscle::Outputs& o = outputs ? *outputs : local;
-    if (m_muscle.calcDerivatives({u, length}, z, zdot, &o) != 0) return 1;
+    if (m_muscle.calcDerivatives(in, z, zdot, &o) != 0) return 1;
     double* d = zdot + m_muscle.getNumStates();
     d[ActivationEnergy] = o.activationRate;
     d[CrossBridgeEnergy] = o.crossBridgeRate;

@@ -61,12 +61,41 @@ void jointTransform(const KneeModel::Joint& J, const std::vector<KneeModel::Coor
     }
 }
 
+// The same to second order: d^2M/dq^2 through the functions' second derivatives (for a
+// rotation about a fixed unit axis a, d^2R/dtheta^2 = [a]x^2 R).
+void jointTransformCurvature(const KneeModel::Joint& J, const std::vector<KneeModel::Coordinate>& coords, double q,
+                             Mat33& R, Vec3& p, Mat33& dR, Vec3& dp, Mat33& ddR, Vec3& ddp) {
+    Mat33 Rk[3], dRk[3], ddRk[3];
+    for (int k = 0; k < 3; ++k) {
+        const KneeModel::TransformAxis& a = J.axes[k];
+        double th = 0, d1 = 0, d2 = 0;
+        axisValue(a, coords, q, th, d1);
+        if (a.coordinate >= 0 && coords[a.coordinate].free) d2 = a.function.calcSecondDerivative(q);
+        const Mat33 A = cross(a.axis);
+        Rk[k] = Rotation(th, SimTK::UnitVec3(a.axis)).asMat33();
+        dRk[k] = A * Rk[k] * d1;
+        ddRk[k] = A * A * Rk[k] * (d1 * d1) + A * Rk[k] * d2;
+    }
+    R = Rk[0] * Rk[1] * Rk[2];
+    dR = dRk[0] * Rk[1] * Rk[2] + Rk[0] * dRk[1] * Rk[2] + Rk[0] * Rk[1] * dRk[2];
+    ddR = ddRk[0] * Rk[1] * Rk[2] + Rk[0] * ddRk[1] * Rk[2] + Rk[0] * Rk[1] * ddRk[2] +
+          2.0 * (dRk[0] * dRk[1] * Rk[2] + dRk[0] * Rk[1] * dRk[2] + Rk[0] * dRk[1] * dRk[2]);
+    p = dp = ddp = Vec3(0);
+    for (int k = 3; k < 6; ++k) {
+        const KneeModel::TransformAxis& a = J.axes[k];
+        double d, dd;
+        axisValue(a, coords, q, d, dd);
+        p += d * a.axis;
+        dp += dd * a.axis;
+        if (a.coordinate >= 0 && coords[a.coordinate].free) ddp += a.function.calcSecondDerivative(q) * a.axis;
+    }
+}
+
 // X_parent_child = X_PF * M * X_BM^-1 (and its q-derivative).
-void jointPose(const KneeModel::Joint& J, const std::vector<KneeModel::Coordinate>& coords, double q,
-               LegKinematics::Pose& X) {
-    Mat33 R, dR;
-    Vec3 p, dp;
-    jointTransform(J, coords, q, R, p, dR, dp);
+// X_parent_child = X_PF * M * X_BM^-1 from M's rotation R and translation p (and their
+// q-derivatives); with d2R, d2p also the second derivatives (into d2R, d2p).
+void composeJointPose(const KneeModel::Joint& J, const Mat33& R, const Vec3& p, const Mat33& dR, const Vec3& dp,
+                      LegKinematics::Pose& X, Mat33* d2R = nullptr, Vec3* d2p = nullptr) {
     const Transform BMinv = ~J.childOffset;
     const Mat33 Rpf = J.parentOffset.R().asMat33(), Rc = BMinv.R().asMat33();
     const Vec3 pc = BMinv.p();
@@ -74,6 +103,18 @@ void jointPose(const KneeModel::Joint& J, const std::vector<KneeModel::Coordinat
     X.p = J.parentOffset.p() + Rpf * (p + R * pc);
     X.dR = Rpf * dR * Rc;
     X.dp = Rpf * (dp + dR * pc);
+    if (d2R) {
+        *d2p = Rpf * (*d2p + *d2R * pc);
+        *d2R = Rpf * *d2R * Rc;
+    }
+}
+
+void jointPose(const KneeModel::Joint& J, const std::vector<KneeModel::Coordinate>& coords, double q,
+               LegKinematics::Pose& X) {
+    Mat33 R, dR;
+    Vec3 p, dp;
+    jointTransform(J, coords, q, R, p, dR, dp);
+    composeJointPose(J, R, p, dR, dp, X);
 }
 
 }  // namespace
@@ -146,6 +187,14 @@ double LegKinematics::regionAngle(int r) const {
     if (r <= 0) return m_switches.front() - 1.0;
     if (r >= n) return m_switches.back() + 1.0;
     return 0.5 * (m_switches[r - 1] + m_switches[r]);
+}
+
+void LegKinematics::calcShankPoseAndCurvature(double q, Pose& X, Mat33& ddR, Vec3& ddp) const {
+    const KneeModel::Joint& J = m_model.getJoints()[m_model.getKneeJoint()];
+    Mat33 R, dR;
+    Vec3 p, dp;
+    jointTransformCurvature(J, m_model.getCoordinates(), q, R, p, dR, dp, ddR, ddp);
+    composeJointPose(J, R, p, dR, dp, X, &ddR, &ddp);
 }
 
 void LegKinematics::calcShankPose(double q, Pose& X) const {

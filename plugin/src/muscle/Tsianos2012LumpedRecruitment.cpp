@@ -2,6 +2,8 @@
 
 #include "io/EmbeddedData.h"
 #include "io/JsonDocument.h"
+#include "numerics/ExponentialIntegral.h"
+#include "vo2sim/InvalidParameter.h"
 
 #include <algorithm>
 #include <cmath>
@@ -74,6 +76,36 @@ double Tsianos2012LumpedRecruitment::calcExcitationTimeConstant(double U, double
         return Trise * std::pow(m_TriseBase * Trise, -(U - Ueff));
     }
     return horner(m_Tfall, U2);
+}
+
+bool Tsianos2012LumpedRecruitment::hasClosedFormResponse(double U2) const {
+    return m_TriseBase * horner(m_Trise, U2) > 1.0;
+}
+
+Tsianos2012LumpedRecruitment::ConstantExcitationResponse
+Tsianos2012LumpedRecruitment::calcConstantExcitationResponse(double U, double Ueff0, double U2) const {
+    if (!hasClosedFormResponse(U2))
+        throw InvalidParameter("lumped recruitment", "T_rise_base_factor_per_s x T_rise(U2)", m_TriseBase * horner(m_Trise, U2),
+                               "must be > 1 for the closed-form effective excitation");
+    ConstantExcitationResponse r;
+    r.m_U = U;
+    r.m_Ueff0 = Ueff0;
+    r.m_rising = U >= Ueff0;
+    if (r.m_rising) {
+        const double Trise = horner(m_Trise, U2);
+        r.m_a = std::log(m_TriseBase * Trise);
+        r.m_inverseTrise = 1.0 / Trise;
+        r.m_E1at0 = detail::calcE1(r.m_a * (U - Ueff0));  // infinite when U_eff = U: it stays there
+    } else {
+        r.m_inverseTfall = 1.0 / horner(m_Tfall, U2);
+    }
+    return r;
+}
+
+double Tsianos2012LumpedRecruitment::ConstantExcitationResponse::calcValue(double dt) const {
+    if (!m_rising) return m_U + (m_Ueff0 - m_U) * std::exp(-dt * m_inverseTfall);
+    if (dt <= 0) return m_Ueff0;
+    return m_U - detail::invertE1(m_E1at0 + dt * m_inverseTrise) / m_a;
 }
 
 double Tsianos2012LumpedRecruitment::calcSlowWeight(double U, double U2) const {

@@ -157,10 +157,10 @@ std::vector<std::pair<int, int>> Tsianos2012Muscle::getUnitStateBlocks() const {
     return b;
 }
 
-bool Tsianos2012Muscle::calcUnitActiveForces(const Inputs&, const double* y, double* c) const {
+bool Tsianos2012Muscle::calcUnitActiveForces(const Inputs& in, const double* y, double* c) const {
     const double L = y[0] / m_L0, V = y[1] / m_L0;
     double R[2] = {0, 0}, Rraw[2] = {0, 0};
-    if (m_iUeff >= 0) calcLumpedWeights(y[m_iUeff], R, Rraw);
+    if (m_iUeff >= 0) calcLumpedWeights(std::isnan(in.effectiveExcitation) ? y[m_iUeff] : in.effectiveExcitation, R, Rraw);
     double Y[2] = {1, 1}, gain[2], nf[2];
     const double PE2 = m_db.getTissue().calcCompressionForce(L);
     for (int i = 0; i < 2; ++i) {
@@ -178,6 +178,11 @@ bool Tsianos2012Muscle::calcUnitActiveForces(const Inputs&, const double* y, dou
         active += c[j];
     }
     return m_db.getTissue().calcParallelElasticForce(L, V, m_Lmax) + active > 0;
+}
+
+double Tsianos2012Muscle::calcFiringEnvelope(int unit, double U) const {
+    const Unit& u = m_units.at(std::size_t(unit));
+    return calcEnvelope(type(u.type), U, u.threshold);
 }
 
 double Tsianos2012Muscle::calcEnvelope(const FiberType& ft, double U, double threshold) const {
@@ -228,9 +233,14 @@ int Tsianos2012Muscle::calcDerivatives(const Inputs& in, const double* y, double
     double R[2] = {0, 0}, Rraw[2] = {0, 0};
     double Ueff = U;
     if (lumpedMode) {
-        Ueff = y[m_iUeff];
-        if (!std::isfinite(Ueff)) return 1;
-        ydot[m_iUeff] = (U - Ueff) / m_lumped.calcExcitationTimeConstant(U, Ueff, m_U2);
+        if (std::isnan(in.effectiveExcitation)) {
+            Ueff = y[m_iUeff];
+            if (!std::isfinite(Ueff)) return 1;
+            ydot[m_iUeff] = (U - Ueff) / m_lumped.calcExcitationTimeConstant(U, Ueff, m_U2);
+        } else {
+            Ueff = in.effectiveExcitation;  // imposed: the state entry holds still
+            ydot[m_iUeff] = 0.0;
+        }
         calcLumpedWeights(Ueff, R, Rraw);
     }
 
@@ -242,8 +252,6 @@ int Tsianos2012Muscle::calcDerivatives(const Inputs& in, const double* y, double
             if (!std::isfinite(Y[i])) return 1;
             ydot[m_iY[i]] = (ft.calcYieldTarget(V) - Y[i]) / ft.TY;
         }
-        FL[i] = ft.calcForceLength(L);
-        FV[i] = ft.calcForceVelocity(V, L);
         nf[i] = ft.calcActivationExponent(L);
     }
     const double PE2 = tissue.calcCompressionForce(L);
@@ -252,7 +260,8 @@ int Tsianos2012Muscle::calcDerivatives(const Inputs& in, const double* y, double
     // measure that scales activation energy; recruited PCSA per type.
     double sumAf[2] = {0, 0}, sumAfE[2] = {0, 0}, recruited[2] = {0, 0};
     const bool needEnergy = out != nullptr || m_iErec[0] >= 0;
-    for (const Unit& u : m_units) {
+    for (std::size_t k = 0; k < m_units.size(); ++k) {
+        const Unit& u = m_units[k];
         const FiberType& ft = type(u.type);
         const int t = u.type;
         const double fint = y[u.offset], feff = y[u.offset + 1];
@@ -261,7 +270,8 @@ int Tsianos2012Muscle::calcDerivatives(const Inputs& in, const double* y, double
         const double fenv = calcEnvelope(ft, U, u.threshold);
         const double drive = Y[t] * S * feff;
         const double Af = ft.calcActivationFromDrive(drive, nf[t]);
-        const double Tf = ft.calcRiseFallTime(fint >= feff, L, fenv, Af);
+        const bool rising = in.riseFall ? in.riseFall[k] > 0 : fint >= feff;
+        const double Tf = ft.calcRiseFallTime(rising, L, fenv, Af);
         ydot[u.offset] = (fenv - fint) / Tf;
         ydot[u.offset + 1] = (fint - feff) / Tf;
         if (ft.hasSag()) ydot[u.offset + 2] = (ft.calcSagTarget(feff) - S) / ft.TS;
@@ -269,7 +279,7 @@ int Tsianos2012Muscle::calcDerivatives(const Inputs& in, const double* y, double
         const double w = lumpedMode ? R[t] : u.weight;
         sumAf[t] += w * Af;
         if (!lumpedMode && U >= u.threshold) recruited[t] += u.weight;
-        if (needEnergy) {
+        if (needEnergy && w != 0) {
             double AfE = Af;
             using AS = Tsianos2012Energetics::ActivationScaling;
             if (eo.activationScaling == AS::AfAtOptimalLength)
@@ -280,8 +290,16 @@ int Tsianos2012Muscle::calcDerivatives(const Inputs& in, const double* y, double
         }
     }
 
+    // The force-length and force-velocity factors of a type without active units multiply 0:
+    // not computed (a quarter of the muscle's arithmetic while a pulse is off).
     double active = 0;
-    for (int i = 0; i < 2; ++i) active += sumAf[i] * (FL[i] * FV[i] + PE2);
+    for (int i = 0; i < 2; ++i) {
+        FL[i] = FV[i] = 0.0;
+        if (sumAf[i] == 0) continue;
+        FL[i] = type(i).calcForceLength(L);
+        FV[i] = type(i).calcForceVelocity(V, L);
+        active += sumAf[i] * (FL[i] * FV[i] + PE2);
+    }
     const double PE1 = tissue.calcParallelElasticForce(L, V, m_Lmax);
     // The contractile element cannot push (VM clips F_CE at 0). The active element always
     // develops `active`; while the sum is clipped, the passive (viscous) part takes up exactly
@@ -300,8 +318,9 @@ int Tsianos2012Muscle::calcDerivatives(const Inputs& in, const double* y, double
         FiberTypeOutputs& f = o.fiberTypes[i];
         const double vArg = V / m_velocityRef[i];
         f.activationRate = m_mass * sumAfE[i] * m_eActTet[i];
-        f.crossBridgeRate = m_mass * sumAf[i] * FL[i] *
-                            m_energetics.calcTetanicCrossBridgeRate(i, vArg, eo.lengthening);
+        f.crossBridgeRate = sumAf[i] == 0 ? 0.0
+                                          : m_mass * sumAf[i] * FL[i] *
+                                                m_energetics.calcTetanicCrossBridgeRate(i, vArg, eo.lengthening);
         const double target = m_energetics.getCoefficients(i).recoveryRatio * f.initialRate();
         if (m_iErec[i] >= 0) {
             f.recoveryRate = y[m_iErec[i]];

@@ -14,13 +14,17 @@
 //
 // J is built by finite differences from |G| + B right-hand-side evaluations however many blocks
 // there are (every block's slot s is perturbed at once), P = I - gamma J is factored by block
-// elimination onto the globals (a Schur complement), and P z = r is solved in O(blocks). The
+// elimination onto the globals (a Schur complement; each block and the complement by SmallLU), and
+// P z = r is solved in O(blocks). The
 // solve is exact for the structured J, so it can serve as CVODE's linear solver (a direct solve
 // at O(n) cost), or as a preconditioner for SPGMR where J is only approximately structured.
 #pragma once
 
+#include "numerics/SmallLU.h"
+
 #include <Eigen/Dense>
 
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -76,12 +80,12 @@ public:
         m_dc.assign(nb, Vec::Zero());
         m_g.assign(nb * std::size_t(g), 0.0);
         m_D.resize(nb);
-        m_E.assign(nb, BlockByG::Zero(MaxBlock, g));
+        m_E.resize(nb);
         m_yp.resize(n);
         m_fp.resize(n);
         m_c0.resize(nb);
         m_c1.resize(nb);
-        m_w.resize(nb);
+        m_w.assign(nb, Vec::Zero());  // entries past a block's size stay 0 (Jsb . w)
     }
 
     /// `blockRhs`, if given, is used for the block columns instead of `rhs`: it need only set
@@ -146,34 +150,42 @@ public:
         const int g = int(m_globals.size());
         const std::size_t nb = m_blocks.size();
         for (int i = 0; i < m_n; ++i) z[i] = r[i];
-        GVec rg(g);
-        for (int k = 0; k < g; ++k) rg(k) = r[m_globals[k]];
+        double rg[kMaxGlobals];
+        for (int k = 0; k < g; ++k) rg[k] = r[m_globals[k]];
         for (std::size_t j = 0; j < nb; ++j) {
             const auto& b = m_blocks[j];
-            BVec rj(b.second);
-            for (int q = 0; q < b.second; ++q) rj(q) = r[b.first + q];
-            m_w[j].setZero();
-            m_w[j].head(b.second) = m_D[j].solve(rj);
+            double* w = m_w[j].data();
+            double rev[MaxBlock];
+            for (int q = 0; q < b.second; ++q) rev[b.second - 1 - q] = r[b.first + q];
+            m_D[j].solve(rev);
+            for (int q = 0; q < b.second; ++q) w[q] = rev[b.second - 1 - q];
             // B_j w_j with B_j = -gamma g_j dc_j^T
-            const double s = -m_gamma * m_dc[j].dot(m_w[j]);
-            for (int k = 0; k < g; ++k) rg(k) -= s * m_g[j * g + k];
+            double dcw = 0;
+            for (int q = 0; q < b.second; ++q) dcw += m_dc[j](q) * w[q];
+            const double s = -m_gamma * dcw;
+            for (int k = 0; k < g; ++k) rg[k] -= s * m_g[j * g + k];
         }
-        const GVec zg = m_S.solve(rg);
-        for (int k = 0; k < g; ++k) z[m_globals[k]] = zg(k);
+        m_S.solve(rg);
+        for (int k = 0; k < g; ++k) z[m_globals[k]] = rg[k];
         for (std::size_t j = 0; j < nb; ++j) {
             const auto& b = m_blocks[j];
-            m_w[j] -= m_E[j] * zg;
-            for (int q = 0; q < b.second; ++q) z[b.first + q] = m_w[j](q);
+            double* w = m_w[j].data();
+            for (int q = 0; q < b.second; ++q) {
+                double e = 0;
+                for (int k = 0; k < g; ++k) e += m_E[j][q][k] * rg[k];
+                w[q] -= e;
+                z[b.first + q] = w[q];
+            }
         }
         // Sinks: (I - gamma J) rows with unit diagonal, below everything else.
         for (std::size_t i = 0; i < m_sinks.size(); ++i) {
-            double acc = m_Jsg.row(i).dot(zg);
+            double acc = 0;
+            for (int k = 0; k < g; ++k) acc += m_Jsg(i, k) * rg[k];
             if (m_sinkOwner[i] >= 0) acc += m_Jsb[i].dot(m_w[m_sinkOwner[i]]);
             z[m_sinks[i]] = r[m_sinks[i]] + m_gamma * acc;
         }
-        // A singular block or Schur complement (PartialPivLU does not report one) shows as a
-        // non-finite correction: recoverable, so that CVODE retries with a smaller step, as it
-        // does when a dense LU fails.
+        // A singular block or Schur complement shows as a non-finite correction: recoverable,
+        // so that CVODE retries with a smaller step, as it does when a dense LU fails.
         for (int i = 0; i < m_n; ++i)
             if (!std::isfinite(z[i])) return 1;
         return 0;
@@ -187,29 +199,41 @@ private:
     // Globals: the knee task's q, u; a standalone muscle's x, v, U_eff and a yield per fibre type.
     static constexpr int kMaxGlobals = 8;
     using BlockByG = Eigen::Matrix<double, MaxBlock, Eigen::Dynamic, 0, MaxBlock, kMaxGlobals>;
-    using BMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, MaxBlock, MaxBlock>;
-    using BVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, MaxBlock, 1>;
     using GMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxGlobals, kMaxGlobals>;
-    using GVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxGlobals, 1>;
-    using GRow = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxGlobals>;
     using SinkByG = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, Eigen::Dynamic, kMaxGlobals>;
 
     void factor(double gamma) {
         const int g = int(m_globals.size());
         const std::size_t nb = m_blocks.size();
         m_gamma = gamma;
-        GMat S = GMat::Identity(g, g) - gamma * m_Jgg;
+        for (int i = 0; i < g; ++i)
+            for (int k = 0; k < g; ++k) m_S.a[i][k] = (i == k ? 1.0 : 0.0) - gamma * m_Jgg(i, k);
         for (std::size_t j = 0; j < nb; ++j) {
             const int b = m_blocks[j].second;
-            const BMat D = BMat::Identity(b, b) - gamma * m_Jbb[j].topLeftCorner(b, b);
-            m_D[j].compute(D);
-            m_E[j].setZero(MaxBlock, g);
-            m_E[j].topRows(b) = m_D[j].solve(-gamma * m_Jbg[j].topRows(b));
+            SmallLU<MaxBlock>& D = m_D[j];
+            // Factored in reverse state order (P D P^T, P the reversal): a muscle's coupling
+            // states (x, v) come first in its state vector and couple to every other, so that
+            // eliminating them last leaves the sparse block without fill.
+            for (int i = 0; i < b; ++i)
+                for (int k = 0; k < b; ++k)
+                    D.a[b - 1 - i][b - 1 - k] = (i == k ? 1.0 : 0.0) - gamma * m_Jbb[j](i, k);
+            D.factor(b);
+            // E_j = D_j^-1 (-gamma J_bg), column by column.
+            for (int k = 0; k < g; ++k) {
+                double col[MaxBlock];
+                for (int i = 0; i < b; ++i) col[b - 1 - i] = -gamma * m_Jbg[j](i, k);
+                D.solve(col);
+                for (int i = 0; i < b; ++i) m_E[j][i][k] = col[b - 1 - i];
+            }
             // S -= B_j E_j, B_j = -gamma g_j dc_j^T (rank one)
-            const GRow row = (-gamma * m_dc[j]).transpose() * m_E[j];
-            for (int k = 0; k < g; ++k) S.row(k) -= m_g[j * g + k] * row;
+            for (int k = 0; k < g; ++k) {
+                double row = 0;
+                for (int i = 0; i < b; ++i) row += m_dc[j](i) * m_E[j][i][k];
+                row *= -gamma;
+                for (int i = 0; i < g; ++i) m_S.a[i][k] -= m_g[j * g + i] * row;
+            }
         }
-        m_S.compute(S);
+        m_S.factor(g);
     }
 
     int m_n;
@@ -223,11 +247,11 @@ private:
     std::vector<Vec> m_dc;
     std::vector<double> m_g;
     double m_gamma = 0;
-    std::vector<Eigen::PartialPivLU<BMat>> m_D;
-    std::vector<BlockByG> m_E;
-    Eigen::PartialPivLU<GMat> m_S;
+    std::vector<SmallLU<MaxBlock>> m_D;
+    std::vector<std::array<std::array<double, kMaxGlobals>, MaxBlock>> m_E;  // E_j = D_j^-1 (-gamma J_bg)
+    SmallLU<kMaxGlobals> m_S;
     std::vector<double> m_yp, m_fp, m_c0, m_c1;
-    std::vector<Vec> m_w;
+    std::vector<Vec> m_w;  // per block: D_j^-1 r_j, then the block's correction
     std::vector<int> m_sinks, m_sinkOwner;  // sink rows and the block each belongs to (-1: none)
     SinkByG m_Jsg;                  // sink rows x globals
     std::vector<Vec> m_Jsb;                 // per sink: its owner block's columns

@@ -32,6 +32,10 @@ void CoordinateFunction::calcValueAndDerivative(double q, double& v, double& dv)
     }
 }
 
+double CoordinateFunction::calcSecondDerivative(double q) const {
+    return m_kind == Kind::Spline ? m_spline->calcSecondDerivative(q) : 0.0;
+}
+
 double CoordinateFunction::calcValue(double q) const {
     double v, dv;
     calcValueAndDerivative(q, v, dv);

@@ -28,6 +28,123 @@ namespace {
 void check(int flag, const char* what) {
     if (flag < 0) throw std::runtime_error(std::string("CVODE setup failed in ") + what);
 }
+
+// The serial vector's hot operations, compiled with the library's optimization. Debian 12 builds
+// SUNDIALS 6.4.1 without optimization (its N_VWSqrSumLocal_Serial, for one, keeps every
+// intermediate in memory: about 22 instructions per element), which made CVODE's vector
+// operations a third of the knee task's instructions. These do the same arithmetic in the same
+// order as SUNDIALS' serial kernels (nvector_serial.c: the same special cases of a and b, the
+// same sequential sums), so the results are the same to the bit; docs/benchmarks.md has the
+// measurement. The vectors keep the serial content and the other operations.
+namespace fastvec {
+inline sunindextype size(N_Vector v) { return NV_LENGTH_S(v); }
+inline realtype* data(N_Vector v) { return NV_DATA_S(v); }
+
+void axpy(realtype a, N_Vector xv, N_Vector yv) {  // y <- a x + y
+    const sunindextype n = size(xv);
+    const realtype* x = data(xv);
+    realtype* y = data(yv);
+    if (a == 1.0) {
+        for (sunindextype i = 0; i < n; ++i) y[i] += x[i];
+    } else if (a == -1.0) {
+        for (sunindextype i = 0; i < n; ++i) y[i] -= x[i];
+    } else {
+        for (sunindextype i = 0; i < n; ++i) y[i] += a * x[i];
+    }
+}
+
+void linearSum(realtype a, N_Vector xv, realtype b, N_Vector yv, N_Vector zv) {
+    if (b == 1.0 && zv == yv) return axpy(a, xv, yv);
+    if (a == 1.0 && zv == xv) return axpy(b, yv, xv);
+    const sunindextype n = size(xv);
+    const realtype *x = data(xv), *y = data(yv);
+    realtype* z = data(zv);
+    if (a == 1.0 && b == 1.0) {
+        for (sunindextype i = 0; i < n; ++i) z[i] = x[i] + y[i];
+    } else if ((a == 1.0 && b == -1.0) || (a == -1.0 && b == 1.0)) {
+        const realtype* plus = a == 1.0 ? x : y;
+        const realtype* minus = a == 1.0 ? y : x;
+        for (sunindextype i = 0; i < n; ++i) z[i] = plus[i] - minus[i];
+    } else if (a == 1.0 || b == 1.0) {
+        const realtype c = a == 1.0 ? b : a;
+        const realtype* scaled = a == 1.0 ? y : x;
+        const realtype* other = a == 1.0 ? x : y;
+        for (sunindextype i = 0; i < n; ++i) z[i] = (c * scaled[i]) + other[i];
+    } else if (a == -1.0 || b == -1.0) {
+        const realtype c = a == -1.0 ? b : a;
+        const realtype* scaled = a == -1.0 ? y : x;
+        const realtype* other = a == -1.0 ? x : y;
+        for (sunindextype i = 0; i < n; ++i) z[i] = (c * scaled[i]) - other[i];
+    } else if (a == b) {
+        for (sunindextype i = 0; i < n; ++i) z[i] = a * (x[i] + y[i]);
+    } else if (a == -b) {
+        for (sunindextype i = 0; i < n; ++i) z[i] = a * (x[i] - y[i]);
+    } else {
+        for (sunindextype i = 0; i < n; ++i) z[i] = (a * x[i]) + (b * y[i]);
+    }
+}
+
+void constant(realtype c, N_Vector zv) {
+    const sunindextype n = size(zv);
+    realtype* z = data(zv);
+    for (sunindextype i = 0; i < n; ++i) z[i] = c;
+}
+
+void scale(realtype c, N_Vector xv, N_Vector zv) {
+    const sunindextype n = size(xv);
+    const realtype* x = data(xv);
+    realtype* z = data(zv);
+    if (zv == xv) {
+        for (sunindextype i = 0; i < n; ++i) z[i] *= c;
+    } else if (c == 1.0) {
+        for (sunindextype i = 0; i < n; ++i) z[i] = x[i];
+    } else if (c == -1.0) {
+        for (sunindextype i = 0; i < n; ++i) z[i] = -x[i];
+    } else {
+        for (sunindextype i = 0; i < n; ++i) z[i] = c * x[i];
+    }
+}
+
+realtype wrmsNorm(N_Vector xv, N_Vector wv) {
+    const sunindextype n = size(xv);
+    const realtype *x = data(xv), *w = data(wv);
+    realtype sum = 0;
+    for (sunindextype i = 0; i < n; ++i) {
+        const realtype p = x[i] * w[i];
+        sum += p * p;
+    }
+    return std::sqrt(sum / realtype(n));
+}
+
+realtype maxNorm(N_Vector xv) {
+    const sunindextype n = size(xv);
+    const realtype* x = data(xv);
+    realtype m = 0;
+    for (sunindextype i = 0; i < n; ++i)
+        if (std::fabs(x[i]) > m) m = std::fabs(x[i]);
+    return m;
+}
+
+void product(N_Vector xv, N_Vector yv, N_Vector zv) {
+    const sunindextype n = size(xv);
+    const realtype *x = data(xv), *y = data(yv);
+    realtype* z = data(zv);
+    for (sunindextype i = 0; i < n; ++i) z[i] = x[i] * y[i];
+}
+
+/// A serial vector of length n with the operations above.
+N_Vector create(sunindextype n, SUNContext ctx) {
+    N_Vector v = N_VNew_Serial(n, ctx);
+    if (!v) return v;
+    v->ops->nvlinearsum = linearSum;
+    v->ops->nvconst = constant;
+    v->ops->nvscale = scale;
+    v->ops->nvwrmsnorm = wrmsNorm;
+    v->ops->nvmaxnorm = maxNorm;
+    v->ops->nvprod = product;
+    return v;
+}
+}  // namespace fastvec
 }  // namespace
 
 int CvodeSolver::rhsTrampoline(double t, void* y, void* ydot, void* selfp) {
@@ -210,8 +327,9 @@ CvodeSolver::CvodeSolver(int n, Rhs rhs, double relTol, const std::vector<double
     }
     try {
         check(SUNContext_Create(nullptr, &m_impl->ctx), "SUNContext_Create");
-        m_impl->y = N_VNew_Serial(n, m_impl->ctx);
-        m_impl->atol = N_VNew_Serial(n, m_impl->ctx);
+        // CVODE makes its own vectors by cloning y, and clones keep these operations.
+        m_impl->y = fastvec::create(n, m_impl->ctx);
+        m_impl->atol = fastvec::create(n, m_impl->ctx);
         if (!m_impl->y || !m_impl->atol) throw std::runtime_error("CVODE: out of memory");
         double* a = N_VGetArrayPointer(m_impl->atol);
         for (int i = 0; i < n; ++i) a[i] = absTol[i];

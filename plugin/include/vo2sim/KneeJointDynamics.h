@@ -1,0 +1,81 @@
+#pragma once
+/** @file
+ * The leg's equation of motion in its one free coordinate, in closed form, for integrators that
+ * evaluate it without realizing a Simbody State. */
+#include "vo2sim/KneeExtensionSystem.h"
+
+namespace vo2sim {
+
+/** The dynamics of a KneeExtensionSystem (thigh fixed, shank and foot on the knee's one
+ * coordinate q = knee_angle_r with its coupled tibia translations, gravity, the ergometer) as
+ * explicit functions of q, from the same model data Simbody's system is built from.
+ *
+ * With c(q) the shank's mass centre and R(q) its orientation in the base (femur) frame, m its
+ * mass and I its inertia about the mass centre in the shank frame, and u = dq/dt:
+ *
+ *     kinetic energy      T = 1/2 M(q) u^2,
+ *     M(q)  = m |dc/dq|^2 + w^T I w,         w = vee(R^T dR/dq) (angular velocity per unit u,
+ *                                                                  shank frame),
+ *     dM/dq = 2 m dc/dq . d^2c/dq^2 + 2 w^T I dw/dq,   dw/dq = vee(skew(R^T d^2R/dq^2)),
+ *     gravity             Q_g(q) = m g_B . dc/dq,  V(q) = -m g_B . c(q)  (g_B: gravity in the base
+ *                                                                         frame),
+ *     ergometer           Q_e(q, u) = F(u) J_e(q),  J_e = (R d) . (dp_a/dq),  F = (P / k) max(u, 0),
+ *                         dJ_e/dq = (dR/dq d) . dp_a/dq + (R d) . d^2p_a/dq^2
+ *                         (d: the force's unit direction in the shank frame, p_a(q) the ankle
+ *                         point's position, k the law's constant; KneeExtensionErgometer),
+ *
+ * and Lagrange's equation for one coordinate, with Q the other generalized forces (the muscles'
+ * -sum_j T_j dL_j/dq):
+ *
+ *     M(q) du/dt = Q + Q_g(q) + Q_e(q, u) - 1/2 dM/dq u^2.
+ *
+ * The second derivatives come from the joint functions' own (LegKinematics::
+ * calcShankPoseAndCurvature), so nothing here is a difference quotient; tests/cpp/
+ * test_knee_joint_dynamics.cpp checks M, du/dt, the energies and the ergometer's power against
+ * Simbody's realization of the same system over the knee's whole range (1e-9 relative).
+ * Immutable; all methods are const and thread-safe. */
+class KneeJointDynamics {
+public:
+    /// Reads the model, kinematics, gravity and ergometer of `system` (which it must not
+    /// outlive).
+    explicit KneeJointDynamics(const KneeExtensionSystem& system);
+
+    /// Everything that depends on q alone.
+    struct Terms {
+        double mass = 0;            ///< M(q) (kg m^2)
+        double massDerivative = 0;  ///< dM/dq (kg m^2 / rad)
+        double gravityForce = 0;    ///< Q_g(q) (N m)
+        double potentialEnergy = 0; ///< V(q) (J), gravity, 0 at the base origin's height
+        double ergometerArm = 0;    ///< J_e(q) (m): generalized force per newton of ergometer force
+        double ergometerArmDerivative = 0;  ///< dJ_e/dq (m/rad)
+    };
+    Terms calcTerms(double q) const;
+
+    /// Magnitude of the ergometer force (N) at knee speed u (rad/s) and load P (W).
+    double calcErgometerForce(double u, double load_W) const { return u > 0 ? load_W / m_constant * u : 0.0; }
+    /// du/dt (rad/s^2) given the other generalized forces Q (N m).
+    double calcAcceleration(const Terms& terms, double u, double load_W, double appliedForce) const {
+        const double Q = appliedForce + terms.gravityForce + calcErgometerForce(u, load_W) * terms.ergometerArm;
+        return (Q - 0.5 * terms.massDerivative * u * u) / terms.mass;
+    }
+    /// Power absorbed by the ergometer (W, >= 0): -Q_e u.
+    double calcAbsorbedPower(const Terms& terms, double u, double load_W) const {
+        return -calcErgometerForce(u, load_W) * terms.ergometerArm * u;
+    }
+    /// Kinetic + gravitational potential energy (J) of the shank (the base is fixed).
+    double calcMechanicalEnergy(const Terms& terms, double u) const {
+        return 0.5 * terms.mass * u * u + terms.potentialEnergy;
+    }
+
+private:
+    const LegKinematics& m_kinematics;
+    double m_mass = 0;
+    SimTK::Vec3 m_massCenter;   // shank frame
+    SimTK::Mat33 m_inertia;     // about the mass centre, shank frame
+    SimTK::Vec3 m_gravity;      // base frame (m/s^2)
+    SimTK::Vec3 m_ankle;        // ergometer point, shank frame
+    SimTK::Vec3 m_direction;    // ergometer force direction, shank frame
+    double m_constant = 1;
+};
+
+}  // namespace vo2sim

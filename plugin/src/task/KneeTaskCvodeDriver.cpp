@@ -1,0 +1,426 @@
+// The knee task integrated by CVODE (BDF, Newton with the block-arrowhead Jacobian), segment by
+// segment between the stops, with the right-hand side either compiled (the leg's closed-form
+// equation of motion and the muscles evaluated directly) or realized through Simbody.
+#include "task/KneeTaskSimulator.h"
+
+#include "numerics/BlockArrowheadJacobian.h"
+#include "numerics/CvodeSolver.h"
+#include "vo2sim/IntegrationFailure.h"
+#include "vo2sim/InvalidState.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace vo2sim {
+
+using namespace SimTK;
+
+namespace {
+constexpr int kMaxMuscleStates = 12;  // lumped muscle: 9 (+2 lagged recovery)
+}  // namespace
+
+void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Excitation>& excitations,
+                                                  const std::vector<double>& breaks,
+                                                  const std::vector<double>& outputs, const Settings& settings,
+                                                  Result& r, std::vector<Snapshot>& snaps) const {
+    const System& system = m_system.getSystem();
+    const int ny = s.getNY();
+    const int nq = s.getNQ(), nu = s.getNU();
+    const int z0 = nq + nu;
+    const double T = m_system.getModel().getTask().period_s;
+    const bool compiled = settings.rightHandSide == RightHandSide::Compiled;
+    const LegKinematics& kin = m_system.getKinematics();
+    const int nmus = int(m_muscles.size());
+    const double load_W = settings.load_W;
+
+    // Absolute tolerances from each variable's typical magnitude.
+    const std::vector<double> scale = stateScales(s);
+    std::vector<double> atol(ny);
+    for (int i = 0; i < ny; ++i) atol[i] = settings.absoluteTolerance * scale[i];
+
+    // The segment being integrated, (a, b), and the geometry region held fixed in it (the
+    // root functions below stop where it changes).
+    double segA = 0, segB = breaks.front();
+    int region = kin.findRegion(s.getQ()[0]);
+
+    // U_eff in closed form: for every lumped muscle whose excitation is constant between all
+    // of its stops, the response to that constant from the value at the segment's start.
+    std::vector<int> iUeff(nmus, -1);  // system index of an imposed U_eff, -1: not imposed
+    std::vector<Tsianos2012LumpedRecruitment::ConstantExcitationResponse> response(nmus);
+    std::vector<double> segmentExcitation(nmus, 0.0);
+    std::vector<char> constantOnSegment(nmus, 0);
+    if (compiled && settings.effectiveExcitation == EffectiveExcitation::Exact) {
+        for (int j = 0; j < nmus; ++j) {
+            const Tsianos2012Muscle& mu = m_muscles[j]->getMuscle();
+            const Excitation& e = excitations[j];
+            if (mu.getEffectiveExcitationIndex() < 0 || e.isFunction() ||
+                !mu.getLumpedRecruitment().hasClosedFormResponse(mu.getFastThreshold()))
+                continue;
+            bool constant = true;
+            for (std::size_t k = 0; k < breaks.size() && constant; ++k) {
+                const double a = k == 0 ? 0.0 : breaks[k - 1], b = breaks[k];
+                constant = e.getValueOnInterval(a, a, b) == e.getValueOnInterval(b, a, b);
+            }
+            if (constant) {
+                iUeff[j] = z0 + m_zFirst[j] + mu.getEffectiveExcitationIndex();
+                ++r.numImposedEffectiveExcitations;
+            }
+        }
+    }
+    // At a segment's start: each muscle's excitation if constant on it, and the U_eff responses.
+    // The imposed U_eff at the time last asked for: CVODE evaluates a step's Newton iterations
+    // and a Jacobian's columns all at one time.
+    std::vector<double> imposedValue(nmus, 0.0);
+    double imposedTime = std::numeric_limits<double>::quiet_NaN();
+    auto startSegment = [&](const double* y) {
+        imposedTime = std::numeric_limits<double>::quiet_NaN();
+        for (int j = 0; j < nmus; ++j) {
+            const Excitation& e = excitations[j];
+            const double ua = e.getValueOnInterval(segA, segA, segB);
+            constantOnSegment[j] = !e.isFunction() && ua == e.getValueOnInterval(segB, segA, segB);
+            segmentExcitation[j] = ua;
+            if (iUeff[j] >= 0) {
+                const Tsianos2012Muscle& mu = m_muscles[j]->getMuscle();
+                response[j] = mu.getLumpedRecruitment().calcConstantExcitationResponse(ua, y[iUeff[j]],
+                                                                                        mu.getFastThreshold());
+            }
+        }
+    };
+    auto excitationAt = [&](int j, double t) {
+        return constantOnSegment[j] ? segmentExcitation[j] : excitations[j].getValueOnInterval(t, segA, segB);
+    };
+    // The rise/fall branch of every motor unit's f_int, f_eff time constant, held between the
+    // crossings of f_int and f_eff, which root functions locate (Settings::locateRiseFallSwitches).
+    const bool holdBranches = compiled && settings.locateRiseFallSwitches;
+    std::vector<int> unitStart(nmus + 1, 0), unitFint, unitMuscle;
+    for (int j = 0; j < nmus; ++j) {
+        unitStart[j + 1] = unitStart[j];
+        if (!holdBranches) continue;
+        for (const auto& [first, size] : m_muscles[j]->getMuscle().getUnitStateBlocks()) {
+            unitFint.push_back(z0 + m_zFirst[j] + first);
+            unitMuscle.push_back(j);
+            ++unitStart[j + 1];
+        }
+    }
+    const int nUnits = unitStart[nmus];
+    std::vector<signed char> riseFall(std::max(1, nUnits), 1);
+    // The crossing is located where f_int - f_eff passes a hair beyond 0 on the far side of the
+    // held branch, so that two rates equal to round-off (a steady excitation) never chatter.
+    auto branchMargin = [](double fint, double feff) { return 1e-10 * (std::fabs(fint) + std::fabs(feff)) + 1e-14; };
+    auto chooseBranches = [&](const double* y) {
+        for (int k = 0; k < nUnits; ++k) {
+            const double fint = y[unitFint[k]], feff = y[unitFint[k] + 1], d = fint - feff;
+            if (std::fabs(d) > branchMargin(fint, feff)) {
+                riseFall[k] = d > 0 ? 1 : -1;
+            } else {
+                // Equal rates (a steady excitation until now): the branch the new envelope drives.
+                const int j = unitMuscle[k];
+                const double fenv = m_muscles[j]->getMuscle().calcFiringEnvelope(k - unitStart[j], excitationAt(j, segA));
+                riseFall[k] = fenv >= fint ? 1 : -1;
+            }
+        }
+    };
+
+    // The imposed U_eff written into a state at time t (for outputs, snapshots and restarts).
+    auto writeImposed = [&](double t, double* y) {
+        for (int j = 0; j < nmus; ++j)
+            if (iUeff[j] >= 0) y[iUeff[j]] = response[j].calcValue(t - segA);
+    };
+    auto muscleInputs = [&](int j, double t, double length) {
+        Tsianos2012Muscle::Inputs in;
+        in.excitation = excitationAt(j, t);
+        in.musculotendonLength = length;
+        if (holdBranches) in.riseFall = &riseFall[unitStart[j]];
+        if (iUeff[j] >= 0) {
+            if (t != imposedTime) {
+                for (int m = 0; m < nmus; ++m)
+                    if (iUeff[m] >= 0) imposedValue[m] = response[m].calcValue(t - segA);
+                imposedTime = t;
+            }
+            in.effectiveExcitation = imposedValue[j];
+        }
+        return in;
+    };
+
+    State rs = s;  // the Simbody right-hand side's scratch state
+    std::string lastRejection;
+    long rhsCount = 0;
+    // Path lengths and their derivatives at one knee angle in the current region. A Jacobian
+    // asks for them at the same angle up to 20 times (its block columns do not move q), so the
+    // last angle's are kept.
+    std::vector<double> L(nmus), dLdq(nmus);
+    double geometryQ = std::numeric_limits<double>::quiet_NaN();
+    int geometryRegion = -1;
+    const detail::KneeCoordinateTable& table = *m_table;
+    auto updateGeometry = [&](double q) {
+        if (q == geometryQ && region == geometryRegion) return;
+        // The compiled right-hand side reads the tables; the Simbody one, and its Jacobian, the
+        // exact geometry (as Simbody's KneeMuscleGeometry does).
+        if (compiled) table.calcPathLengths(q, region, L.data(), dLdq.data());
+        else kin.calcAllPathLengthsInRegion(q, region, L.data(), dLdq.data());
+        geometryQ = q;
+        geometryRegion = region;
+    };
+    Tsianos2012Muscle::Outputs muscleOut;
+    auto simbodyRhs = [&](double t, const double* y, double* yd) {
+        ++rhsCount;
+        rs.updTime() = t;
+        // A State's y and its derivative are contiguous; element access through SimTK's Vector
+        // is a call per element (3 % of the run in callgrind), so copy through pointers.
+        std::copy(y, y + ny, &rs.updY()[0]);
+        try {
+            system.realize(rs, Stage::Acceleration);
+        } catch (const InvalidState& e) {
+            lastRejection = e.what();
+            return 1;  // recoverable: CVODE retries with a smaller step
+        }
+        const double* Yd = &rs.getYDot()[0];
+        std::copy(Yd, Yd + ny, yd);
+        return 0;
+    };
+    const int iError = z0 + m_integralsZ + detail::KneeTaskIntegrals::MovementError;
+    const int iErgometer = z0 + m_integralsZ + detail::KneeTaskIntegrals::ErgometerWork;
+    auto compiledRhs = [&](double t, const double* y, double* yd) {
+        ++rhsCount;
+        const double q = y[0], u = y[1];
+        const KneeJointDynamics::Terms terms = table.calcTerms(q);
+        updateGeometry(q);
+        double Q = 0;  // the muscles' generalized force on the knee
+        for (int j = 0; j < nmus; ++j) {
+            const int off = z0 + m_zFirst[j];
+            if (m_muscles[j]->calcZDerivatives(muscleInputs(j, t, L[j]), dLdq[j] * u, y + off, yd + off, &muscleOut) !=
+                0) {
+                lastRejection = m_muscles[j]->getName() + ": " + m_muscles[j]->getMuscle().describeInvalidState(y + off);
+                return 1;
+            }
+            Q -= muscleOut.tendonForce * dLdq[j];
+        }
+        yd[0] = u;
+        yd[1] = m_dynamics.calcAcceleration(terms, u, load_W, Q);
+        const double e = KneeModel::toStudyAngle_deg(q) - m_integrals->calcTargetAngle_deg(t);
+        yd[iError] = e * e;
+        yd[iErgometer] = m_dynamics.calcAbsorbedPower(terms, u, load_W);
+        return 0;
+    };
+    auto rhs = [&](double t, const double* y, double* yd) { return compiled ? compiledRhs(t, y, yd) : simbodyRhs(t, y, yd); };
+
+    // Newton systems: globals q, u; one block per muscle (its states depend on their own and on
+    // q through L_MT); the globals see muscle j only through its tendon force T_j, with
+    // d(du/dt)/dT_j = -dL_j/dq / M(q). Integrals are sinks.
+    std::vector<std::pair<int, int>> blocks, sinks;
+    for (int j = 0; j < nmus; ++j) {
+        const int nm = m_muscles[j]->getNumMuscleStates();
+        blocks.emplace_back(z0 + m_zFirst[j], nm);
+        sinks.emplace_back(z0 + m_zFirst[j] + nm, int(Tsianos2012MuscleForce::NumIntegrals));
+    }
+    detail::BlockArrowheadJacobian<kMaxMuscleStates> arrow(ny, {0, 1}, blocks, scale, sinks);
+    State js = s;  // scratch state for the Simbody mass matrix
+    double jt = 0;
+    detail::CvodeSolver::Preconditioner prec;
+    // Block columns: only the muscles' own derivatives, at the right-hand side's time, with the
+    // path geometry of the unperturbed knee angle (the blocks do not perturb q).
+    auto blockRhs = [&](const double* yp, double* fp) {
+        updateGeometry(yp[0]);
+        for (int j = 0; j < nmus; ++j) {
+            const int off = blocks[j].first;
+            if (m_muscles[j]->calcZDerivatives(muscleInputs(j, jt, L[j]), dLdq[j] * yp[1], yp + off, fp + off) != 0) {
+                lastRejection = m_muscles[j]->getName() + ": " + m_muscles[j]->getMuscle().describeInvalidState(yp + off);
+                return 1;
+            }
+        }
+        return 0;
+    };
+    // After a restart CVODE asks for a fresh Jacobian; the one from just before the stop is a
+    // good Newton matrix still (the stop changes inputs, not the structure), so it is reused
+    // once, and recomputed as soon as CVODE reports a convergence failure.
+    bool haveJacobian = false, reuseAfterRestart = false;
+    prec.setup = [&](double t, const double* yy, const double* fy, bool jok, bool& jcur, double gamma) {
+        if (!jok && reuseAfterRestart && haveJacobian) jok = true;
+        reuseAfterRestart = false;
+        haveJacobian = true;
+        jt = t;
+        js.updTime() = t;
+        return arrow.setup(
+            yy, fy, jok, jcur, gamma, [&](const double* yp, double* fp) { return rhs(jt, yp, fp); },
+            // The coupling scalars: each muscle's tendon force, a function of its fascicle length.
+            [&](const double* yp, double* c) {
+                updateGeometry(yp[0]);
+                for (int j = 0; j < nmus; ++j) c[j] = m_muscles[j]->getMuscle().calcTendonForce(L[j], yp + blocks[j].first);
+                return true;
+            },
+            [&](const double* yp, double* g) {
+                updateGeometry(yp[0]);
+                double M = 0;
+                if (compiled) {
+                    M = table.calcTerms(yp[0]).mass;
+                } else {
+                    js.updQ()[0] = yp[0];
+                    system.realize(js, Stage::Position);
+                    Matrix Ms;
+                    m_system.getMatter().calcM(js, Ms);
+                    M = Ms(0, 0);
+                }
+                for (int j = 0; j < nmus; ++j) {
+                    g[2 * j] = 0.0;
+                    g[2 * j + 1] = -dLdq[j] / M;
+                }
+            },
+            blockRhs);
+    };
+    // The structured J is complete (sinks included), so the block elimination is an exact
+    // solve of CVODE's Newton system: refactored (with the saved J) whenever CVODE's gamma has
+    // moved since the setup, as a direct solver's matrix would be.
+    prec.solve = [&](const double* rr, double* z, double gamma) {
+        if (gamma != arrow.getGamma()) arrow.refactor(gamma);
+        return arrow.solve(rr, z);
+    };
+    prec.exact = true;
+
+    std::vector<double> y(ny);
+    {
+        const Vector& Y = s.getY();
+        for (int i = 0; i < ny; ++i) y[i] = Y[i];
+    }
+    detail::CvodeSolver solver(ny, rhs, settings.relativeTolerance, atol, settings.maxStep_s,
+                               settings.maxStepsPerSegment, &prec);
+    {
+        std::vector<double> rt(ny, settings.relativeTolerance), at = atol;
+        // The fascicle velocities relax to their force balance within milliseconds; their error
+        // reaches the force only through the fascicle length, whose tolerance stays.
+        for (int j = 0; j < nmus; ++j) rt[z0 + m_zFirst[j] + 1] *= settings.fascicleVelocityToleranceFactor;
+        // The integrals (energies, work, movement error) are quadratures: nothing depends on
+        // them, so, as CVODES treats quadratures by default, they are left out of the error
+        // test and integrated on the steps the states need. In the error test they made the
+        // step sequence depend on how fast energy accumulates, which scattered the movement
+        // error of neighbouring excitation sets 3x more (0.14 against 0.046 deg^2 s of 12.7
+        // for 1 ms onset shifts) at the same cost and accuracy. The error norm is the RMS over
+        // the states, so that an added integral (an established energetics model) leaves the
+        // step sequence unchanged. An imposed U_eff is not integrated at all.
+        std::vector<bool> excluded(ny, false);
+        for (const auto& [first, count] : sinks)  // the muscles' integrals, as the Jacobian knows them
+            for (int i = 0; i < count; ++i) excluded[first + i] = true;
+        for (int i = 0; i < detail::KneeTaskIntegrals::Num; ++i) excluded[z0 + m_integralsZ + i] = true;
+        for (int j = 0; j < nmus; ++j)
+            if (iUeff[j] >= 0) excluded[iUeff[j]] = true;
+        solver.setTolerances(rt, at, excluded);
+    }
+    // Where the knee angle crosses a switching angle of the path geometry, a conditional path
+    // point switches and the path lengths jump: stop there (root finding) and continue in the
+    // next region, so the jump is integrated exactly.
+    const std::vector<double>& switches = kin.getSwitchingAngles();
+    const int nSwitches = int(switches.size());
+    auto setRegion = [&](State& st) { m_geometry->setRegion(st, region); };
+    if (nSwitches + nUnits > 0)
+        solver.setRootFunction(nSwitches + nUnits, [&](double, const double* yy, double* g) {
+            for (int i = 0; i < nSwitches; ++i) g[i] = yy[0] - switches[i];
+            for (int k = 0; k < nUnits; ++k) {
+                const double fint = yy[unitFint[k]], feff = yy[unitFint[k] + 1];
+                g[nSwitches + k] = fint - feff + (riseFall[k] > 0 ? 1.0 : -1.0) * branchMargin(fint, feff);
+            }
+            return 0;
+        });
+
+    State os = s;  // output state
+    auto load = [&](State& st, double t, const std::vector<double>& v) {
+        st.updTime() = t;
+        Vector& Y = st.updY();
+        for (int i = 0; i < ny; ++i) Y[i] = v[i];
+    };
+    auto fail = [&](const std::string& why, double t) {
+        writeImposed(t, y.data());
+        throw IntegrationFailure("knee task (cvode): " + why, t, y, stateNames(s));
+    };
+
+    std::size_t k = 0;
+    // First step of each segment: the last step before the stop, at most restartStep_s (see
+    // Settings: a longer first step fails on the new transient, or passes with an error that
+    // the first-order error estimate misses). Fixed rather than CVODE's estimate, which costs
+    // right-hand sides and was less accurate (docs/benchmarks.md).
+    double h = settings.restartStep_s;
+    // Every restart (a stop, or a switching angle within a segment ending at b): CVODE starts
+    // afresh from y at t0, and the preconditioner may keep its saved J.
+    auto restartAt = [&](double t0, double b) {
+        solver.restart(t0, y.data(), std::min({h, settings.restartStep_s, 0.5 * (b - t0)}));
+        if (settings.recordSteps) r.restartTimes_s.push_back(t0);
+        reuseAfterRestart = true;
+    };
+    for (std::size_t seg = 0; seg < breaks.size(); ++seg) {
+        const double a = seg == 0 ? 0.0 : breaks[seg - 1];
+        const double b = breaks[seg];
+        segA = a;
+        segB = b;
+        setIntervals(rs, a, b);
+        setIntervals(os, a, b);
+        setIntervals(js, a, b);
+        for (State* st : {&rs, &os, &js}) setRegion(*st);
+        startSegment(y.data());
+        if (holdBranches) chooseBranches(y.data());
+        restartAt(a, b);
+        const double eps = 1e-12 * (1.0 + std::fabs(b));
+        while (k < outputs.size() && outputs[k] <= a + eps) {
+            load(os, outputs[k], y);
+            sample(os, r);
+            ++k;
+        }
+        // One internal step at a time, sampling the outputs from CVODE's interpolant: the steps
+        // (and so the results) do not depend on the output times.
+        double t = a;
+        std::vector<double> yk(ny);
+        for (long steps = 0;; ++steps) {
+            const double tPrev = t;
+            if (steps >= settings.maxStepsPerSegment)
+                fail("more than max_steps_per_segment = " + std::to_string(settings.maxStepsPerSegment) +
+                         " steps before the next stop at t = " + detail::formatValue(b) + " s" +
+                         (lastRejection.empty() ? "" : "; the last rejected trial state: " + lastRejection) +
+                         " [" + solver.describeStatistics() + "]",
+                     t);
+            const int flag = solver.step(b, y.data(), t);
+            solver.rethrowPending();
+            if (flag < 0)
+                fail("CVODE failed: " + solver.describeFailure(flag) +
+                         (lastRejection.empty() ? "" : "; the last rejected trial state: " + lastRejection) +
+                         " [" + solver.describeStatistics() + "]",
+                     tPrev);
+            if (settings.recordSteps) r.stepTimes_s.push_back(t);
+            const bool done = flag == 2 || t >= b - eps;
+            while (k < outputs.size() && outputs[k] <= t + (done ? eps : 0.0)) {
+                if (done && outputs[k] > b - eps) yk = y;
+                else solver.interpolate(std::min(outputs[k], t), yk.data());
+                writeImposed(std::min(outputs[k], t), yk.data());
+                load(os, outputs[k], yk);
+                sample(os, r);
+                ++k;
+            }
+            if (done) break;
+            if (flag == 1) {  // a switching angle: into the region on the far side; or a unit's
+                              // rates crossed: into the other branch. Then restart.
+                const std::vector<int> dir = solver.getRootDirections();
+                for (int i = 0; i < nSwitches; ++i)
+                    if (dir[i] != 0) region = dir[i] > 0 ? i + 1 : i;
+                for (int k = 0; k < nUnits; ++k)
+                    if (dir[nSwitches + k] != 0) riseFall[k] = dir[nSwitches + k] > 0 ? 1 : -1;
+                for (State* st : {&rs, &os, &js}) setRegion(*st);
+                h = solver.getLastStep();
+                writeImposed(t, y.data());
+                restartAt(t, b);
+            }
+        }
+        t = b;
+        h = solver.getLastStep();
+        writeImposed(b, y.data());
+        // A cycle boundary: bank the integrals.
+        const double cycles = b / T;
+        if (std::fabs(cycles - std::round(cycles)) < 1e-9 && std::round(cycles) >= 1) {
+            load(os, b, y);
+            snaps.push_back(takeSnapshot(os));
+        }
+    }
+    load(s, breaks.back(), y);
+    r.numSteps = solver.getNumSteps();
+    r.numRhsEvaluations = rhsCount;
+    r.numJacobianEvaluations = solver.getNumJacobianEvaluations();
+    r.numRestarts = solver.getNumRestarts();
+}
+
+}  // namespace vo2sim
