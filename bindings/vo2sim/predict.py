@@ -255,8 +255,8 @@ def interpolate_parameters(pa: Sequence[float], pb: Sequence[float], w: float, T
     pb: amplitudes and durations linearly (clipped to [0, 1] and [0, T]), phases along the
     shorter way round the cycle (a phase is an onset time modulo T, in (-T/2, T/2]). Measured on
     the quick preset's winners (docs/predict.md): 11/23.5 of the way from the 0 to the 23.5 W
-    winner, the interpolation made the task at 11 W at once (2.2 deg^2 s) where each winner
-    alone missed it (61.9 and 30.7)."""
+    winner, the interpolation made the task at 11 W at once (2.4 deg^2 s) where each winner
+    alone missed it (45.9 and 24.0)."""
     a = np.asarray(pa, dtype=float).reshape(-1, 3)
     b = np.asarray(pb, dtype=float).reshape(-1, 3)
     out = a + w * (b - a)

@@ -7,8 +7,9 @@
 //       -lSimTKsimbody -lSimTKmath -lSimTKcommon -Wl,-rpath,BUILD/plugin -o time_knee_task
 //   ./time_knee_task [--repeats N] [--steps] [--reference] CONFIG [CONFIG ...]
 //
-// CONFIG is RHS,UEFF,TOL: RHS compiled|simbody, UEFF exact|integrated, TOL a tolerance or
-// "default" (e.g. simbody,integrated,default compiled,exact,5e-5). Prints each configuration's
+// CONFIG is RHS,UEFF,TOL[,SWITCHES[,RESTART_S]]: RHS compiled|simbody, UEFF exact|integrated, TOL a
+// tolerance or "default", SWITCHES located|unlocated (the rise/fall switches), RESTART_S the
+// first step after a stop (e.g. simbody,integrated,default compiled,exact,5e-5,unlocated,1). Prints each configuration's
 // mean wall time per simulation, its real-time factor and ratio to the first configuration, the
 // integrator counts and results; with --reference, the RMS knee-angle and metabolic-rate errors
 // against a 1e-9 run (U_eff integrated; docs/benchmarks.md on why not 1e-8); with --steps, where the steps
@@ -43,13 +44,26 @@ Config parseConfig(const std::string& text) {
     c.settings.outputInterval_s = 0;
     const std::size_t a = text.find(','), b = text.find(',', a + 1);
     if (a == std::string::npos || b == std::string::npos) {
-        std::fprintf(stderr, "configuration '%s': expected RHS,UEFF,TOL\n", text.c_str());
+        std::fprintf(stderr, "configuration '%s': expected RHS,UEFF,TOL[,SWITCHES[,RESTART_S]]\n", text.c_str());
         std::exit(2);
     }
     c.settings.rightHandSide = KneeExtensionTask::parseRightHandSide(text.substr(0, a));
     c.settings.effectiveExcitation = KneeExtensionTask::parseEffectiveExcitation(text.substr(a + 1, b - a - 1));
-    const std::string tol = text.substr(b + 1);
+    std::string rest = text.substr(b + 1);
+    const std::size_t d = rest.find(',');
+    const std::string tol = rest.substr(0, d);
     if (tol != "default") c.settings.relativeTolerance = c.settings.absoluteTolerance = std::atof(tol.c_str());
+    if (d != std::string::npos) {
+        rest = rest.substr(d + 1);
+        const std::size_t e = rest.find(',');
+        const std::string sw = rest.substr(0, e);
+        if (sw != "located" && sw != "unlocated") {
+            std::fprintf(stderr, "configuration '%s': SWITCHES must be located or unlocated\n", text.c_str());
+            std::exit(2);
+        }
+        c.settings.locateRiseFallSwitches = sw == "located";
+        if (e != std::string::npos) c.settings.restartStep_s = std::atof(rest.substr(e + 1).c_str());
+    }
     return c;
 }
 
