@@ -118,11 +118,11 @@ class PredictSettings:
             bad("num_cycles", self.num_cycles, "must be an integer in [1, 1000]")
 
 
-#: ``quick``: the README's main command, about 8 minutes on 2 cores; one CMA-ES trial per load (a
+#: ``quick``: the README's main command, about 2 minutes on 2 cores; one CMA-ES trial per load (a
 #: local search suits a good start) from the continuation start, for 45 generations of 14
 #: (CMA-ES's default population in 39 dimensions): measured, 4 of the 5 loads reach acceptable
 #: kinematics (docs/predict.md). ``paper``: the study's protocol, 10 random-start trials per load
-#: with the MATLAB-style GA at its defaults (population 200), 100 generations (days on 2 cores).
+#: with the MATLAB-style GA at its defaults (population 200), 100 generations (about 10 h on 2 cores).
 PRESETS: Dict[str, PredictSettings] = {
     "quick": PredictSettings(trials=1, optimizer="cmaes", population_size=14, max_generations=45,
                              start="continuation", sigma0=0.05),
