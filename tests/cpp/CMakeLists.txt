@@ -12,6 +12,7 @@ set(VO2SIM_CPP_TESTS
   test_energetics_options
   test_recruitment_edges
   test_knee_model_files
+  test_json_reader
   test_muscle_force
   test_knee_task
   test_energetics_models)

@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -13,13 +14,65 @@ namespace detail {
 
 namespace {
 
+// A character as a message may show it: printable ASCII as itself, anything else as its code.
+std::string describeByte(char c) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7F) return std::string("'") + c + "'";
+    char buf[8];
+    std::snprintf(buf, sizeof buf, "0x%02X", unsigned(u));
+    return std::string("byte ") + buf;
+}
+
+const char kBom[] = "\xEF\xBB\xBF";
+
+// Check that `s` is UTF-8 (RFC 3629: no overlong forms, no surrogates, at most U+10FFFF), with a
+// byte-order mark only at the very start; throw DataFileError naming the line otherwise.
+void checkUtf8(const std::string& s, const std::string& file) {
+    int line = 1;
+    const std::size_t n = s.size();
+    for (std::size_t i = 0; i < n;) {
+        const unsigned char c = static_cast<unsigned char>(s[i]);
+        if (c < 0x80) {
+            if (c == '\n') ++line;
+            ++i;
+            continue;
+        }
+        int len = 0;
+        unsigned code = 0, min = 0;
+        if ((c & 0xE0) == 0xC0) { len = 2; code = c & 0x1F; min = 0x80; }
+        else if ((c & 0xF0) == 0xE0) { len = 3; code = c & 0x0F; min = 0x800; }
+        else if ((c & 0xF8) == 0xF0) { len = 4; code = c & 0x07; min = 0x10000; }
+        bool ok = len > 0 && i + len <= n;
+        for (int k = 1; ok && k < len; ++k) {
+            const unsigned char d = static_cast<unsigned char>(s[i + k]);
+            ok = (d & 0xC0) == 0x80;
+            code = (code << 6) | (d & 0x3F);
+        }
+        ok = ok && code >= min && code <= 0x10FFFF && !(code >= 0xD800 && code <= 0xDFFF);
+        if (!ok) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "0x%02X", unsigned(c));
+            throw DataFileError(file, "", line, std::string("malformed JSON: not UTF-8 (byte ") + buf + ")");
+        }
+        if (code == 0xFEFF && i > 0)
+            throw DataFileError(file, "", line, "malformed JSON: a byte-order mark inside the document (only one at its very start "
+                                                "is allowed)");
+        i += std::size_t(len);
+    }
+}
+
 class Parser {
 public:
     Parser(const std::string& text, const std::string& file) : m_s(text), m_file(file) {}
 
     JsonNodePtr parseDocument() {
+        if (m_s.size() > kMaxJsonBytes)
+            error(std::to_string(m_s.size()) + " bytes, more than the " + std::to_string(kMaxJsonBytes) +
+                  " vo2sim reads");
+        checkUtf8(m_s, m_file);
+        if (m_s.compare(0, 3, kBom) == 0) m_pos = 3;  // a leading byte-order mark is read and ignored
         skipSpace();
-        JsonNodePtr root = parseValue();
+        JsonNodePtr root = parseValue(1);
         skipSpace();
         if (m_pos != m_s.size()) error("unexpected text after the end of the document");
         return root;
@@ -50,10 +103,12 @@ private:
             if (next() != *p) error(std::string("invalid literal, expected '") + w + "'");
     }
 
-    JsonNodePtr parseValue() {
+    JsonNodePtr parseValue(int depth) {
         auto node = std::make_shared<JsonNode>();
         node->line = m_line;
         const char c = peek();
+        if ((c == '{' || c == '[') && depth > kMaxJsonDepth)
+            error("nested deeper than the " + std::to_string(kMaxJsonDepth) + " levels vo2sim reads");
         if (c == '{') {
             node->kind = JsonNode::Kind::Object;
             next();
@@ -63,12 +118,12 @@ private:
                 skipSpace();
                 if (peek() != '"') error("expected a quoted key");
                 std::string key = parseString();
-                for (const auto& kv : node->object)
-                    if (kv.first == key) error("duplicate key \"" + key + "\"");
+                if (!node->index.emplace(key, node->object.size()).second)
+                    error("duplicate key \"" + (key.size() > 60 ? key.substr(0, 57) + "..." : key) + "\"");
                 skipSpace();
                 expect(':');
                 skipSpace();
-                node->object.emplace_back(key, parseValue());
+                node->object.emplace_back(std::move(key), parseValue(depth + 1));
                 skipSpace();
                 if (peek() == ',') { next(); continue; }
                 expect('}');
@@ -81,7 +136,7 @@ private:
             if (peek() == ']') { next(); return node; }
             while (true) {
                 skipSpace();
-                node->array.push_back(parseValue());
+                node->array.push_back(parseValue(depth + 1));
                 skipSpace();
                 if (peek() == ',') { next(); continue; }
                 expect(']');
@@ -103,7 +158,7 @@ private:
             node->kind = JsonNode::Kind::Number;
             node->number = parseNumber();
         } else {
-            error(atEnd() ? "unexpected end of file" : std::string("unexpected character '") + c + "'");
+            error(atEnd() ? "unexpected end of file" : "unexpected " + describeByte(c));
         }
         return node;
     }
@@ -115,6 +170,7 @@ private:
             char c = next();
             if (c == '"') break;
             if (c == '\n') error("newline inside a string");
+            if (static_cast<unsigned char>(c) < 0x20) error("control character (" + describeByte(c) + ") inside a string");
             if (c != '\\') { out += c; continue; }
             char e = next();
             switch (e) {
@@ -127,32 +183,47 @@ private:
                 case 'r': out += '\r'; break;
                 case 't': out += '\t'; break;
                 case 'u': {
-                    unsigned code = 0;
-                    for (int i = 0; i < 4; ++i) {
-                        char h = next();
-                        code <<= 4;
-                        if (h >= '0' && h <= '9') code |= unsigned(h - '0');
-                        else if (h >= 'a' && h <= 'f') code |= unsigned(h - 'a' + 10);
-                        else if (h >= 'A' && h <= 'F') code |= unsigned(h - 'A' + 10);
-                        else error("invalid \\u escape");
+                    unsigned code = parseHex4();
+                    if (code >= 0xDC00 && code <= 0xDFFF) error("invalid \\u escape (a lone low surrogate)");
+                    if (code >= 0xD800 && code <= 0xDBFF) {  // a surrogate pair: one code point
+                        if (next() != '\\' || next() != 'u') error("invalid \\u escape (a lone high surrogate)");
+                        const unsigned low = parseHex4();
+                        if (!(low >= 0xDC00 && low <= 0xDFFF)) error("invalid \\u escape (a lone high surrogate)");
+                        code = 0x10000 + ((code - 0xD800) << 10) + (low - 0xDC00);
                     }
-                    // UTF-8 encode (surrogate pairs are kept as two code units; data files
-                    // only use them in free text).
                     if (code < 0x80) out += char(code);
                     else if (code < 0x800) {
                         out += char(0xC0 | (code >> 6));
                         out += char(0x80 | (code & 0x3F));
-                    } else {
+                    } else if (code < 0x10000) {
                         out += char(0xE0 | (code >> 12));
+                        out += char(0x80 | ((code >> 6) & 0x3F));
+                        out += char(0x80 | (code & 0x3F));
+                    } else {
+                        out += char(0xF0 | (code >> 18));
+                        out += char(0x80 | ((code >> 12) & 0x3F));
                         out += char(0x80 | ((code >> 6) & 0x3F));
                         out += char(0x80 | (code & 0x3F));
                     }
                     break;
                 }
-                default: error(std::string("invalid escape '\\") + e + "'");
+                default: error("invalid escape: backslash and " + describeByte(e));
             }
         }
         return out;
+    }
+
+    unsigned parseHex4() {
+        unsigned code = 0;
+        for (int i = 0; i < 4; ++i) {
+            const char h = next();
+            code <<= 4;
+            if (h >= '0' && h <= '9') code |= unsigned(h - '0');
+            else if (h >= 'a' && h <= 'f') code |= unsigned(h - 'a' + 10);
+            else if (h >= 'A' && h <= 'F') code |= unsigned(h - 'A' + 10);
+            else error("invalid \\u escape");
+        }
+        return code;
     }
 
     double parseNumber() {
@@ -175,7 +246,8 @@ private:
         errno = 0;
         char* end = nullptr;
         const double v = std::strtod(token.c_str(), &end);
-        if (errno == ERANGE || !std::isfinite(v)) error("number out of range: " + token);
+        if (errno == ERANGE || !std::isfinite(v))
+            error("number out of range: " + (token.size() > 40 ? token.substr(0, 37) + "..." : token));
         return v;
     }
 
@@ -207,18 +279,14 @@ void JsonView::fail(const std::string& message) const {
 }
 
 bool JsonView::has(const std::string& key) const {
-    if (!isObject()) return false;
-    for (const auto& kv : m_node->object)
-        if (kv.first == key) return true;
-    return false;
+    return isObject() && m_node->index.count(key) > 0;
 }
 
 JsonView JsonView::get(const std::string& key) const {
     if (!isObject()) fail(std::string("expected an object, found ") + kindName(m_node->kind));
-    for (const auto& kv : m_node->object)
-        if (kv.first == key)
-            return JsonView(kv.second, m_file, m_path.empty() ? key : m_path + "." + key);
-    fail("missing key \"" + key + "\"");
+    const auto it = m_node->index.find(key);
+    if (it == m_node->index.end()) fail("missing key \"" + key + "\"");
+    return JsonView(m_node->object[it->second].second, m_file, m_path.empty() ? key : m_path + "." + key);
 }
 
 std::vector<std::string> JsonView::getKeys() const {
@@ -286,10 +354,15 @@ JsonView parseJson(const std::string& text, const std::string& file) {
 std::string readTextFile(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw DataFileError(path, "", 0, "cannot open file for reading");
-    std::ostringstream buf;
-    buf << in.rdbuf();
-    if (in.bad()) throw DataFileError(path, "", 0, "read error");
-    return buf.str();
+    std::string text;
+    char buf[1 << 16];
+    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+        text.append(buf, std::size_t(in.gcount()));
+        if (text.size() > kMaxJsonBytes)
+            throw DataFileError(path, "", 0, "more than the " + std::to_string(kMaxJsonBytes) + " bytes vo2sim reads");
+    }
+    if (in.bad()) throw DataFileError(path, "", 0, "read error (is it a directory?)");
+    return text;
 }
 
 void checkFormat(const JsonView& root, const std::string& format, int maxVersion) {

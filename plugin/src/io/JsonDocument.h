@@ -1,13 +1,31 @@
 // Internal: a small strict JSON reader for vo2sim's data files.
 //
-// Why our own: the data files are tiny and every error must name the file, the key path and the
-// line (DEVELOPERS.md "bad input gets a clear error"); a generic library reports byte offsets and
-// would add a dependency beyond Simbody, SUNDIALS and Eigen.
+// Why our own, weighed against Debian's nlohmann-json3-dev and rapidjson-dev: every error must
+// name the file, the key path and the line of the value (DEVELOPERS.md "bad input gets a clear
+// error"), and every node carries its line for the checks that come after parsing (a muscle's
+// invalid F0 is reported at its line). Neither library gives a node's line: nlohmann's SAX
+// callbacks carry no position, RapidJSON's only a byte offset through a custom stream, and both
+// would still need our own duplicate-key check (nlohmann keeps the last duplicate, RapidJSON
+// keeps both) and a depth limit (neither has one in its DOM parser). What they would bring, a
+// parser that survives hostile input, is what the limits below give this one, with a test for
+// each (tests/cpp/test_invalid_input.cpp, tests/python/test_fuzz_inputs.py):
+//
+// - at most kMaxJsonBytes (64 MiB; the largest data file, the knee model, is 0.1 MB), checked
+//   before a file is read whole;
+// - nesting at most kMaxJsonDepth (64) deep: the recursive descent stops there, long before the
+//   stack (about 50,000 levels crashed the reader before this limit);
+// - duplicate keys found with a hash set (linear: 200,000 keys took 41 s with the pairwise
+//   check) and keys looked up through a hash index;
+// - UTF-8 only, checked first (invalid bytes, overlong forms and lone surrogates are refused
+//   with their line, and no raw byte reaches a message); a byte-order mark at the very start is
+//   read and ignored, anywhere else it is refused;
+// - no control characters in strings, numbers finite (1e400 is refused, not read as inf).
 #pragma once
 
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace vo2sim {
@@ -24,8 +42,13 @@ struct JsonNode {
     std::string string;
     std::vector<JsonNodePtr> array;
     std::vector<std::pair<std::string, JsonNodePtr>> object;  // in file order
+    std::unordered_map<std::string, std::size_t> index;         // key -> position in object
     int line = 0;
 };
+
+/// The reader's limits (see the file comment).
+constexpr std::size_t kMaxJsonBytes = 64u << 20;
+constexpr int kMaxJsonDepth = 64;
 
 /// A view of one node of a parsed document that remembers where it is (file and key path), so
 /// that every accessor can throw a DataFileError that names both.
@@ -71,7 +94,8 @@ private:
 
 /// Parse JSON text; `file` is used in error messages (a path, or "<built-in name>").
 JsonView parseJson(const std::string& text, const std::string& file);
-/// Read a whole text file; throws DataFileError naming the path if it cannot be read.
+/// Read a whole text file of at most kMaxJsonBytes; throws DataFileError naming the path if it
+/// cannot be read or is larger.
 std::string readTextFile(const std::string& path);
 
 /// Check the "format" and "format_version" keys of a vo2sim data file.
