@@ -1,6 +1,7 @@
 // Bindings of the leg: the knee model, its path geometry and the Simbody knee-extension system.
 #include "bindings.h"
 
+#include "vo2sim/KneeExtensionErgometer.h"
 #include "vo2sim/KneeExtensionSystem.h"
 #include "vo2sim/KneeModel.h"
 #include "vo2sim/LegKinematics.h"
@@ -63,6 +64,8 @@ py::dict inverseToDict(const KneeExtensionSystem::InverseDynamics& r) {
     return d;
 }
 
+const std::pair<double, double> kPeriodRange_s{KneeModel::kMinPeriod_s, KneeModel::kMaxPeriod_s};
+
 }  // namespace
 
 void bindKnee(py::module_& m) {
@@ -80,6 +83,11 @@ void bindKnee(py::module_& m) {
             return mapArray(x, [&](double v) { return s.calcSecondDerivative(v); });
         }, py::arg("x"));
 
+    m.attr("ERGOMETER_MAX_LOAD_W") = KneeExtensionErgometer::kMaxLoad_W;
+    m.def("check_ergometer_load", [](double load, const std::string& where) { KneeExtensionErgometer::checkLoad(where, load); },
+          py::arg("load_W"), py::arg("where") = "ergometer",
+          "Raise InvalidParameterError unless 0 <= load_W <= ERGOMETER_MAX_LOAD_W: the one range of the "
+          "ergometer's load, for every entry point");
     py::class_<KneeModel>(m, "KneeModel", "The knee + ergometer model (models/knee/*.json)")
         .def_static("default", &KneeModel::getDefault, py::return_value_policy::copy)
         .def_static("load", &KneeModel::load, py::arg("path"))
@@ -154,6 +162,7 @@ void bindKnee(py::module_& m) {
             return LegKinematics(withPosture(k, hip, thigh, values));
         }, py::arg("hip_flexion_rad") = py::none(), py::arg("thigh_elevation_rad") = py::none(),
            py::arg("coordinate_values") = std::map<std::string, double>())
+        .def_readonly_static("PERIOD_RANGE_S", &kPeriodRange_s, "the task period's physical range (s), KneeModel")
         .def_static("to_study_angle_deg", &KneeModel::toStudyAngle_deg, py::arg("knee_angle_rad"))
         .def_static("from_study_angle_deg", &KneeModel::fromStudyAngle_deg, py::arg("study_angle_deg"));
 

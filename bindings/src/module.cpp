@@ -7,6 +7,8 @@
 #include "vo2sim/IntegrationFailure.h"
 #include "vo2sim/InvalidParameter.h"
 
+#include <cstring>
+
 using namespace vo2sim;
 using namespace vo2sim_py;
 
@@ -22,8 +24,13 @@ PYBIND11_MODULE(_core, m) {
     static PyObject* integration =
         py::exception<IntegrationFailure>(m, "IntegrationError", base).release().ptr();
     py::register_exception_translator([](std::exception_ptr p) {
-        auto raise = [](PyObject* type, const char* what, auto&& setAttributes) {
-            py::object exc = py::reinterpret_borrow<py::object>(type)(what);
+        // A message is decoded with replacement: a byte that is not UTF-8 (from a file name, say)
+        // must not turn the error into a UnicodeDecodeError that hides it.
+        auto text = [](const char* what) {
+            return py::reinterpret_steal<py::str>(PyUnicode_DecodeUTF8(what, Py_ssize_t(std::strlen(what)), "replace"));
+        };
+        auto raise = [&text](PyObject* type, const char* what, auto&& setAttributes) {
+            py::object exc = py::reinterpret_borrow<py::object>(type)(text(what));
             setAttributes(exc);
             PyErr_SetObject(type, exc.ptr());
         };
@@ -47,7 +54,7 @@ PYBIND11_MODULE(_core, m) {
                 x.attr("line") = e.getLine();
             });
         } catch (const Exception& e) {
-            PyErr_SetString(base, e.what());
+            PyErr_SetObject(base, text(e.what()).ptr());
         }
     });
 

@@ -46,6 +46,27 @@ TEST(InvalidInput, MuscleParameters) {
     expectInvalid([] { parseRecruitment("continuous"); }, "recruitment", "continuous");
 }
 
+// Physically impossible values are refused with their range: Lmax = 0.1 had the isometric
+// experiment at L0 report 204 F0; the knee model's own muscles (Lmax 0.84 to 1.88) stay valid.
+TEST(InvalidInput, MuscleParametersOutsideTheirPhysicalRange) {
+    expectInvalid([] { auto p = vl(); p.maxFascicleLength = 0.1; Tsianos2012Muscle m(p); }, "Lmax",
+                  "gives a passive force of 203.09");
+    expectInvalid([] { auto p = vl(); p.maxFascicleLength = 0.8; Tsianos2012Muscle m(p); }, "Lmax", "at most 1 F0");
+    expectInvalid([] { auto p = vl(); p.maxFascicleLength = 3.5; Tsianos2012Muscle m(p); }, "Lmax", "(0, 3]");
+    expectInvalid([] { auto p = vl(); p.maxIsometricForce = 1e300; Tsianos2012Muscle m(p); }, "F0_N", "(0, 20000]");
+    expectInvalid([] { auto p = vl(); p.optimalFiberLength = 3; Tsianos2012Muscle m(p); }, "L0_m", "(0, 1]");
+    expectInvalid([] { auto p = vl(); p.tendonLengthAtF0OverSlack = 2; Tsianos2012Muscle m(p); },
+                  "tendon_length_at_F0_over_slack", "[1, 1.2]");
+    expectInvalid([] { auto p = vl(); p.mass = 1e300; Tsianos2012Muscle m(p); }, "mass_kg", "(0, 10]");
+    expectInvalid([] { auto p = vl(); p.maxPathLength = 0.18; Tsianos2012Muscle m(p); }, "path_length_max_m",
+                  "gives Lmax = 0.26");
+    for (const std::string& code : MuscleParameters::getTsianos2016Codes()) {
+        auto p = MuscleParameters::getTsianos2016(code);
+        if (std::isnan(p.maxPathLength)) p.maxFascicleLength = 1.3;
+        EXPECT_NO_THROW(Tsianos2012Muscle m(p)) << code;
+    }
+}
+
 TEST(InvalidInput, ExcitationAndLength) {
     expectInvalid([] { Excitation::constant(kNaN); }, "excitation", "nan");
     expectInvalid([] { Excitation::constant(1.5); }, "excitation", "1.5");
@@ -88,6 +109,8 @@ TEST(InvalidInput, ExperimentSettings) {
     const MuscleExperiment e(m, Excitation::constant(0.5), LengthTrajectory::constant(0.25));
     expectInvalid([&] { e.simulate(-1, 0.01); }, "duration_s", "-1");
     expectInvalid([&] { e.simulate(1, 0); }, "output_interval_s", "0");
+    expectInvalid([&] { e.simulate(1e6, 1); }, "duration_s", "(0, 3600] s");
+    expectInvalid([&] { e.simulate(10, 1e-6); }, "output_interval_s", "more than 1e6");
     IntegratorSettings s;
     s.relativeTolerance = kNaN;
     expectInvalid([&] { e.simulate(1, 0.01, s); }, "relative_tolerance", "nan");

@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <vo2sim/DataFileError.h>
+#include <vo2sim/InvalidParameter.h>
+#include <vo2sim/KneeExtensionErgometer.h>
 #include <vo2sim/KneeModel.h>
+
+#include <cmath>
 
 #include "test_util.h"
 
@@ -44,7 +48,28 @@ TEST(KneeModelFiles, MissingKey) {
 
 TEST(KneeModelFiles, NegativeMass) {
     expectError(replaceOnce(text(), "\"mass_kg\": 11.777", "\"mass_kg\": -11.777"), "bodies.pelvis.mass_kg",
-                "mass must be finite and > 0");
+                "mass must be in (0, 300] kg");
+}
+
+// Physically impossible values are refused with the quantity and its range, where they are
+// defined (KneeModel, MuscleParameters, KneeExtensionErgometer), not only where they are used.
+TEST(KneeModelFiles, ImpossibleValuesAreRefusedWithTheirRange) {
+    expectError(replaceOnce(text(), "\"mass_kg\": 11.777", "\"mass_kg\": 1e300"), "bodies.pelvis.mass_kg",
+                "(0, 300] kg");
+    expectError(replaceOnce(text(), "\"value\": 9.80665", "\"value\": 1e300"), "gravity_m_s2", "(0, 30] m/s^2");
+    expectError(replaceOnce(text(), "\"value\": 1.0,\n   \"source\": \"TM16: one cycle", "\"value\": 1e6,\n   \"source\": \"x"),
+                "task", "[0.2, 10] s");
+    expectError(replaceOnce(text(), "\"value\": 170.0,\n   \"source\": \"TM16\"", "\"value\": 1e300, \"source\": \"x\""),
+                "task", "within the knee's range");
+    expectError(replaceOnce(text(), "\"value\": 1870.0", "\"value\": 1e300"), "muscles[0]", "(0, 20000]");
+}
+
+TEST(KneeModelFiles, ImpossibleLoadsAreRefusedWithTheErgometersRange) {
+    expectError(replaceOnce(text(), "    0.0,\n    11.0,", "    1e300,\n    11.0,"), "ergometer.loads_W",
+                "must be in [0, 1000] W");
+    EXPECT_THROW(KneeExtensionErgometer::checkLoad("test", 1000.5), InvalidParameter);
+    EXPECT_THROW(KneeExtensionErgometer::checkLoad("test", std::nan("")), InvalidParameter);
+    EXPECT_NO_THROW(KneeExtensionErgometer::checkLoad("test", 47.0));
 }
 
 TEST(KneeModelFiles, NonMonotonicSplineKnots) {

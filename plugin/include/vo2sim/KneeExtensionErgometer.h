@@ -3,6 +3,8 @@
  * The knee-extension ergometer of Tsianos & MacFadden (2016) as a Simbody force element. */
 #include <simbody/Simbody.h>
 
+#include <string>
+
 namespace vo2sim {
 
 /** Resistance of the modified cycle ergometer of the Copenhagen knee-extensor model (Andersen
@@ -27,6 +29,15 @@ public:
     KneeExtensionErgometer(const SimTK::GeneralForceSubsystem& forces, const SimTK::MobilizedBody& shank,
                            const SimTK::Vec3& ankle, const SimTK::Vec3& knee, double constant,
                            double defaultLoad);
+
+    /// The largest load P (W) vo2sim accepts anywhere (the task, predict, inverse dynamics, a
+    /// model file's loads): a single leg's knee extensors sustain well under 100 W on this
+    /// ergometer (the study's highest load is 47 W, and Andersen et al. 1985's subjects reached
+    /// about 60 W), so 1000 W leaves room beyond the measured range while refusing values that
+    /// no leg can drive (1e300 W gave powers of 1e300).
+    static constexpr double kMaxLoad_W = 1000.0;
+    /// Throw InvalidParameter "<where>: invalid load_W = <P>: ..." unless 0 <= P <= kMaxLoad_W.
+    static void checkLoad(const std::string& where, double load_W);
 
     void setLoad(SimTK::State& state, double load_W) const;
     double getLoad(const SimTK::State& state) const;

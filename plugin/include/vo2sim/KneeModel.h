@@ -82,6 +82,41 @@ public:
         double period_s = 0;
     };
 
+    /// @name Physical ranges, checked when a model is read (a value outside is a DataFileError
+    /// naming the file, the key and the range). Muscle parameters have theirs in
+    /// MuscleParameters, the ergometer's load in KneeExtensionErgometer.
+    /// @{
+    /// Gravity (m/s^2): (0, 30]. Earth's is 9.81; the bound admits other planets and a
+    /// centrifuge's 3 g, in which a person can still sit at the ergometer.
+    static constexpr double kMaxGravity_m_s2 = 30.0;
+    /// A body's mass (kg): (0, 300]. A body of the model is a segment of one person's leg (or
+    /// the pelvis); 300 kg is the whole body of a very heavy person.
+    static constexpr double kMaxBodyMass_kg = 300.0;
+    /// A body's inertia about its mass centre: every entry at most mass x (1 m)^2, a radius of
+    /// gyration below 1 m (a leg segment's is 0.1-0.3 m).
+    static constexpr double kMaxRadiusOfGyration_m = 1.0;
+    /// A location or translation in a body frame (m): within +-2 per axis (a leg spans 1 m).
+    static constexpr double kMaxLocation_m = 2.0;
+    /// An angle of a frame's orientation or a coordinate's range (rad): within +-2 pi. The
+    /// numbers of a coordinate function (a constant, an intercept, a spline's knots and values:
+    /// coordinate values, and the angles (rad) or displacements (m) they give) share the bound.
+    static constexpr double kMaxAngle_rad = 6.283185307179586;
+    /// A linear coordinate function's slope: within +-10 (the model's are 1; an axis turning ten
+    /// times faster than its coordinate is no joint of a leg).
+    static constexpr double kMaxSlope = 10.0;
+    /// The ergometer's constant c of F = (P / c) omega: [0.1, 100]. The study's is 2.62
+    /// (docs/knee_model.md); outside the bound the ergometer would absorb some 25 times, or a
+    /// 40th of, its nominal load on the study's motion.
+    static constexpr double kMinErgometerConstant = 0.1;
+    static constexpr double kMaxErgometerConstant = 100.0;
+    /// The task's cycle period (s): [0.2, 10]. The study's is 1 s; no knee is extended and
+    /// flexed against a load at more than 5 Hz, and beyond 10 s a cycle is a slow hold, not the
+    /// movement (the bound also keeps a simulation's length, cycles x period, bounded: a period
+    /// of 1e6 s ran for minutes).
+    static constexpr double kMinPeriod_s = 0.2;
+    static constexpr double kMaxPeriod_s = 10.0;
+    /// @}
+
     /// The built-in model, compiled in from models/knee/tsianos2016_knee.json.
     static const KneeModel& getDefault();
     static KneeModel load(const std::string& path);

@@ -29,6 +29,12 @@ public:
     void setInitialState(const std::vector<double>& y);
     const Tsianos2012Muscle& getMuscle() const { return m_muscle; }
 
+    /// The longest experiment (s): an hour of contraction (the virtual experiments run seconds).
+    static constexpr double kMaxDuration_s = 3600.0;
+    /// The most samples of a trajectory: every sample holds about 30 series (states, forces,
+    /// rates per fibre type), so 1e6 samples are some 240 MB.
+    static constexpr double kMaxSamples = 1e6;
+
     /// Integrate over [0, duration] and sample every outputInterval (the last sample is at
     /// `duration`). Throws InvalidParameter for bad arguments and IntegrationFailure if the
     /// integrator cannot proceed (with the time and state reached).

@@ -49,7 +49,32 @@ struct MuscleParameters {
     /// PCSA (m^2) = F0 / sigma.
     double calcPhysiologicalCrossSection(const MuscleTissue& tissue) const;
 
-    /// Throws InvalidParameter naming the parameter and its value.
+    /// @name Physical ranges (validate() refuses a value outside, naming it and its range)
+    /// @{
+    /// F0 (N): (0, 20000]. The strongest human muscles (soleus, the vasti) reach about 8000 N.
+    static constexpr double kMaxIsometricForce_N = 20000.0;
+    /// L0 and the tendon slack length (m): (0, 1]. The longest human fascicles (sartorius) are
+    /// about 0.5 m, the longest tendons (the gastrocnemii's) about 0.4 m.
+    static constexpr double kMaxLength_m = 1.0;
+    /// The maximal musculotendon path length (m): (0, 2], a leg's length.
+    static constexpr double kMaxPathLength_m = 2.0;
+    /// Tendon length at F0 over slack length: [1, 1.2]. Tendons are stretched 3-5 % at F0
+    /// (Virtual Muscle's default 1.05) and tear at 10-15 %.
+    static constexpr double kMaxTendonStrainRatio = 1.2;
+    /// Lmax (L0 units), which places the passive parallel element, has two bounds:
+    /// - the passive force at the optimal length L0 at most F0 (kMaxPassiveForceAtL0): a resting
+    ///   muscle at L0 is nearly slack, and with VM4's human tissue this puts Lmax above about
+    ///   0.835 (the knee muscles' least is BFsh's 0.843, with 0.94 F0 at L0). Lmax = 0.1 had the
+    ///   isometric experiment at L0 report 204 F0;
+    /// - at most 3 L0: fibres tear long before three times their optimal length; the largest Lmax
+    ///   of the study's sensitivity configurations is 2.17 (RF, longest fascicle, shortest tendon).
+    static constexpr double kMaxPassiveForceAtL0 = 1.0;
+    static constexpr double kMaxMaxFascicleLength = 3.0;
+    /// A given mass (kg): (0, 10]; the heaviest human muscle (gluteus maximus) is about 1 kg.
+    static constexpr double kMaxMass_kg = 10.0;
+    /// @}
+
+    /// Throws InvalidParameter naming the parameter, its value and its range.
     void validate(const MuscleTissue& tissue) const;
 };
 

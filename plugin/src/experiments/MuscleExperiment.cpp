@@ -90,12 +90,14 @@ void MuscleExperiment::setInitialState(const std::vector<double>& y) {
 MuscleTrajectory MuscleExperiment::simulate(double duration, double dtOut,
                                             const IntegratorSettings& settings) const {
     const char* w = "muscle experiment";
-    if (!(std::isfinite(duration) && duration > 0))
-        throw InvalidParameter(w, "duration_s", duration, "must be finite and > 0");
+    if (!(duration > 0 && duration <= kMaxDuration_s))
+        throw InvalidParameter(w, "duration_s", duration, "must be in (0, 3600] s (an hour of contraction)");
     if (!(std::isfinite(dtOut) && dtOut > 0 && dtOut <= duration))
         throw InvalidParameter(w, "output_interval_s", dtOut, "must be > 0 and <= the duration");
-    if (duration / dtOut > 5e7)
-        throw InvalidParameter(w, "output_interval_s", dtOut, "gives more than 5e7 samples");
+    if (duration / dtOut > kMaxSamples)
+        throw InvalidParameter(w, "output_interval_s", dtOut,
+                               "gives " + std::to_string(long(duration / dtOut)) + " samples over " +
+                                   std::to_string(duration) + " s, more than 1e6 (about 240 MB)");
     if (!(settings.relativeTolerance > 0 && settings.relativeTolerance < 1))
         throw InvalidParameter(w, "relative_tolerance", settings.relativeTolerance, "must be in (0, 1)");
     if (!(settings.absoluteTolerance > 0))

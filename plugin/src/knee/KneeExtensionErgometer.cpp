@@ -16,8 +16,7 @@ KneeExtensionErgometer::KneeExtensionErgometer(const GeneralForceSubsystem& forc
     : m_forces(forces), m_shank(shank), m_ankle(ankle), m_constant(constant), m_defaultLoad(defaultLoad) {
     if (!(constant > 0 && std::isfinite(constant)))
         throw InvalidParameter("ergometer", "constant", constant, "must be finite and > 0");
-    if (!(defaultLoad >= 0 && std::isfinite(defaultLoad)))
-        throw InvalidParameter("ergometer", "load_W", defaultLoad, "must be finite and >= 0");
+    checkLoad("ergometer", defaultLoad);
     const Vec3 axis = ankle - knee;
     // Extension is a positive rotation about the knee's z axis; the ankle then moves along
     // z x axis. The force is perpendicular to the shank in the sagittal plane and opposes it.
@@ -30,9 +29,15 @@ void KneeExtensionErgometer::realizeTopology(State& state) const {
     m_loadIndex = m_forces.allocateDiscreteVariable(state, Stage::Dynamics, new Value<Real>(m_defaultLoad));
 }
 
+void KneeExtensionErgometer::checkLoad(const std::string& where, double load) {
+    if (!(load >= 0 && load <= kMaxLoad_W))
+        throw InvalidParameter(where, "load_W", load,
+                               "must be in [0, " + std::to_string(int(kMaxLoad_W)) +
+                                   "] W (a leg's knee extensors sustain well under 100 W)");
+}
+
 void KneeExtensionErgometer::setLoad(State& state, double load) const {
-    if (!(load >= 0 && std::isfinite(load)))
-        throw InvalidParameter("ergometer", "load_W", load, "must be finite and >= 0");
+    checkLoad("ergometer", load);
     detail::updValueOf<Real>(m_forces.updDiscreteVariable(state, m_loadIndex)) = load;
 }
 

@@ -5,10 +5,12 @@
 #include "vo2sim/DataFileError.h"
 #include "vo2sim/FiberTypeDatabase.h"
 #include "vo2sim/InvalidParameter.h"
+#include "vo2sim/KneeExtensionErgometer.h"
 
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <sstream>
 
 namespace vo2sim {
 
@@ -24,31 +26,58 @@ void requireSource(const JsonView& v, const std::string& key = "source") {
     if (v.get(key).asString().empty()) v.get(key).fail("empty source");
 }
 
-Vec3 readVec3(const JsonView& v) {
+std::string fmtRange(double lo, double hi) {
+    std::ostringstream o;
+    o << "[" << lo << ", " << hi << "]";
+    return o.str();
+}
+
+// Three numbers, each within +-limit (a location in m, an angle in rad: KneeModel's ranges).
+Vec3 readVec3(const JsonView& v, double limit, const char* what) {
     const std::vector<double> a = v.asNumberArray();
     if (a.size() != 3) v.fail("expected 3 numbers, found " + std::to_string(a.size()));
     for (double x : a)
-        if (!std::isfinite(x)) v.fail("non-finite value");
+        if (!(std::fabs(x) <= limit))
+            v.fail(std::string("a ") + what + " must have every component within " + fmtRange(-limit, limit));
     return Vec3(a[0], a[1], a[2]);
 }
 
+Vec3 readLocation(const JsonView& v) { return readVec3(v, KneeModel::kMaxLocation_m, "location (m)"); }
+
 SimTK::Transform readOffset(const JsonView& v) {
-    const Vec3 t = readVec3(v.get("translation_m"));
-    const Vec3 o = readVec3(v.get("orientation_xyz_rad"));
+    const Vec3 t = readLocation(v.get("translation_m"));
+    const Vec3 o = readVec3(v.get("orientation_xyz_rad"), KneeModel::kMaxAngle_rad, "orientation (rad)");
     // OpenSim: body-fixed x-y-z rotation sequence.
     const SimTK::Rotation R(SimTK::BodyRotationSequence, o[0], SimTK::XAxis, o[1], SimTK::YAxis, o[2],
                             SimTK::ZAxis);
     return SimTK::Transform(R, t);
 }
 
+// A number of a coordinate function, within +-limit (KneeModel::kMaxAngle_rad, kMaxSlope).
+double functionNumber(const JsonView& v, double limit) {
+    const double x = v.asNumber();
+    if (!(std::fabs(x) <= limit))
+        v.fail("a coordinate function's number must lie within " + fmtRange(-limit, limit) +
+               " (coordinate values and the angles in rad or displacements in m they give)");
+    return x;
+}
+
+std::vector<double> functionNumbers(const JsonView& v) {
+    std::vector<double> out;
+    for (std::size_t i = 0; i < v.size(); ++i) out.push_back(functionNumber(v.at(i), KneeModel::kMaxAngle_rad));
+    return out;
+}
+
 CoordinateFunction readFunction(const JsonView& v) {
     const std::string type = v.get("type").asString();
-    if (type == "constant") return CoordinateFunction::constant(v.get("value").asNumber());
-    if (type == "linear") return CoordinateFunction::linear(v.get("slope").asNumber(), v.get("intercept").asNumber());
+    if (type == "constant") return CoordinateFunction::constant(functionNumber(v.get("value"), KneeModel::kMaxAngle_rad));
+    if (type == "linear")
+        return CoordinateFunction::linear(functionNumber(v.get("slope"), KneeModel::kMaxSlope),
+                                          functionNumber(v.get("intercept"), KneeModel::kMaxAngle_rad));
     if (type == "simm_spline") {
+        const std::vector<double> x = functionNumbers(v.get("x")), y = functionNumbers(v.get("y"));
         try {
-            return CoordinateFunction::spline(
-                SimmSpline(v.get("x").asNumberArray(), v.get("y").asNumberArray(), "spline"));
+            return CoordinateFunction::spline(SimmSpline(x, y, "spline"));
         } catch (const InvalidParameter& e) {
             v.fail(e.what());
         }
@@ -117,7 +146,9 @@ KneeModel KneeModel::parse(const std::string& text, const std::string& origin) {
     const JsonView sources = root.get("sources");
     (void)sources.getKeys();
     m.m_gravity = root.getSourcedNumber("gravity_m_s2");
-    if (!(m.m_gravity > 0)) root.get("gravity_m_s2").fail("must be > 0 (magnitude, acting along -y)");
+    if (!(m.m_gravity > 0 && m.m_gravity <= kMaxGravity_m_s2))
+        root.get("gravity_m_s2").fail("must be in (0, " + std::to_string(int(kMaxGravity_m_s2)) +
+                                      "] m/s^2 (a magnitude, acting along -y; Earth's is 9.81)");
 
     // Bodies.
     const JsonView bodies = root.get("bodies");
@@ -127,10 +158,18 @@ KneeModel KneeModel::parse(const std::string& text, const std::string& origin) {
         Body body;
         body.name = name;
         body.mass = b.get("mass_kg").asNumber();
-        if (!(body.mass > 0 && std::isfinite(body.mass))) b.get("mass_kg").fail("mass must be finite and > 0");
-        body.massCenter = readVec3(b.get("mass_center_m"));
+        if (!(body.mass > 0 && body.mass <= kMaxBodyMass_kg))
+            b.get("mass_kg").fail("mass must be in (0, " + std::to_string(int(kMaxBodyMass_kg)) +
+                                  "] kg (one person's leg segment)");
+        body.massCenter = readLocation(b.get("mass_center_m"));
         const std::vector<double> I = b.get("inertia_about_com_kgm2").asNumberArray();
         if (I.size() != 6) b.get("inertia_about_com_kgm2").fail("expected [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]");
+        const double maxInertia = body.mass * kMaxRadiusOfGyration_m * kMaxRadiusOfGyration_m;
+        for (double x : I)
+            if (!(std::fabs(x) <= maxInertia))
+                b.get("inertia_about_com_kgm2").fail("every entry must be within mass x (1 m)^2 = " +
+                                                     std::to_string(maxInertia) + " kg m^2 (a radius of gyration "
+                                                     "below 1 m)");
         body.inertiaAboutCom = SimTK::SymMat33(I[0], I[3], I[1], I[4], I[5], I[2]);
         if (!(I[0] >= 0 && I[1] >= 0 && I[2] >= 0))
             b.get("inertia_about_com_kgm2").fail("principal moments must be >= 0");
@@ -157,6 +196,8 @@ KneeModel KneeModel::parse(const std::string& text, const std::string& origin) {
         co.name = name;
         const std::vector<double> r = c.get("range_rad").asNumberArray();
         if (r.size() != 2 || !(r[0] <= r[1])) c.get("range_rad").fail("expected [min, max] with min <= max");
+        if (!(std::fabs(r[0]) <= kMaxAngle_rad && std::fabs(r[1]) <= kMaxAngle_rad))
+            c.get("range_rad").fail("must lie within " + fmtRange(-kMaxAngle_rad, kMaxAngle_rad) + " (rad, or m)");
         co.rangeMin = r[0];
         co.rangeMax = r[1];
         m.m_coordinates.push_back(co);
@@ -184,7 +225,7 @@ KneeModel KneeModel::parse(const std::string& text, const std::string& origin) {
         for (int a = 0; a < 6; ++a) {
             const JsonView ax = t.at(a);
             TransformAxis& axis = joint.axes[a];
-            Vec3 v = readVec3(ax.get("axis"));
+            Vec3 v = readVec3(ax.get("axis"), 1e3, "direction");
             if (!(v.norm() > 0)) ax.get("axis").fail("zero axis");
             axis.axis = v / v.norm();
             const JsonView c = ax.get("coordinate");
@@ -219,7 +260,11 @@ KneeModel KneeModel::parse(const std::string& text, const std::string& origin) {
     m.m_hipFlexion = m.findCoordinate("hip_flexion_r");
     if (m.m_hipFlexion < 0) root.get("coordinates").fail("missing coordinate \"hip_flexion_r\"");
     m.m_coordinates[m.m_hipFlexion].value = posture.getSourcedNumber("hip_flexion_deg") * kPi / 180.0;
-    m.m_thighElevation = posture.getSourcedNumber("thigh_elevation_deg") * kPi / 180.0;
+    try {
+        m.setThighElevation(posture.getSourcedNumber("thigh_elevation_deg") * kPi / 180.0);
+    } catch (const InvalidParameter& e) {
+        posture.get("thigh_elevation_deg").fail(e.what());
+    }
     m.m_base = bodyIndex(root.get("base_body"));
 
     // Muscles.
@@ -264,7 +309,7 @@ KneeModel KneeModel::parse(const std::string& text, const std::string& origin) {
             const std::string type = pt.get("type").asString();
             if (type == "fixed" || type == "conditional") {
                 point.type = type == "fixed" ? PathPoint::Type::Fixed : PathPoint::Type::Conditional;
-                point.location = readVec3(pt.get("location_m"));
+                point.location = readLocation(pt.get("location_m"));
                 if (type == "conditional") {
                     point.coordinate = coordIndex(pt.get("coordinate"));
                     const std::vector<double> r = pt.get("range_rad").asNumberArray();
@@ -293,16 +338,26 @@ KneeModel KneeModel::parse(const std::string& text, const std::string& origin) {
     // Ergometer and task.
     const JsonView erg = root.get("ergometer");
     m.m_ergometer.constant = erg.getSourcedNumber("constant");
-    if (!(m.m_ergometer.constant > 0)) erg.get("constant").fail("must be > 0");
+    if (!(m.m_ergometer.constant >= kMinErgometerConstant && m.m_ergometer.constant <= kMaxErgometerConstant))
+        erg.get("constant").fail("must be in " + fmtRange(kMinErgometerConstant, kMaxErgometerConstant) +
+                                 " (the study's ergometer has 2.62)");
     m.m_ergometer.body = bodyIndex(erg.get("body"));
     {
         const std::vector<double> loc = erg.getSourcedNumberArray("location_m");
         if (loc.size() != 3) erg.get("location_m").fail("expected 3 numbers");
         m.m_ergometer.location = Vec3(loc[0], loc[1], loc[2]);
+        for (double x : loc)
+            if (!(std::fabs(x) <= kMaxLocation_m))
+                erg.get("location_m").fail("every component must be within " + fmtRange(-kMaxLocation_m, kMaxLocation_m) + " m");
     }
     m.m_ergometer.loads_W = erg.getSourcedNumberArray("loads_W");
-    for (double P : m.m_ergometer.loads_W)
-        if (!(P >= 0)) erg.get("loads_W").fail("loads must be >= 0");
+    for (double P : m.m_ergometer.loads_W) {
+        try {
+            KneeExtensionErgometer::checkLoad("ergometer", P);
+        } catch (const InvalidParameter& e) {
+            erg.get("loads_W").fail(e.what());
+        }
+    }
     const JsonView task = root.get("task");
     m.m_task.kneeAngleMin_deg = task.getSourcedNumber("knee_angle_min_deg");
     m.m_task.kneeAngleMax_deg = task.getSourcedNumber("knee_angle_max_deg");
@@ -373,7 +428,15 @@ void KneeModel::validate() const {
         if (mu.group != "extensor" && mu.group != "flexor")
             throw InvalidParameter(where, mu.code + " group", mu.group, "must be extensor or flexor");
     }
-    if (!(m_task.period_s > 0)) throw InvalidParameter(where, "task period_s", m_task.period_s, "must be > 0");
+    if (!(m_task.period_s >= kMinPeriod_s && m_task.period_s <= kMaxPeriod_s))
+        throw InvalidParameter(where, "task period_s", m_task.period_s,
+                               "must be in " + fmtRange(kMinPeriod_s, kMaxPeriod_s) + " s (the study's cycle is 1 s)");
+    const Coordinate& knee = m_coordinates[m_kneeCoordinate];
+    const double lo = toStudyAngle_deg(knee.rangeMin), hi = toStudyAngle_deg(knee.rangeMax);
+    for (double a : {m_task.kneeAngleMin_deg, m_task.kneeAngleMax_deg})
+        if (!(a >= lo - 1e-9 && a <= hi + 1e-9))
+            throw InvalidParameter(where, a == m_task.kneeAngleMin_deg ? "task knee_angle_min_deg" : "task knee_angle_max_deg",
+                                   a, "must lie within the knee's range " + fmtRange(lo, hi) + " deg");
     if (!(m_task.kneeAngleMin_deg < m_task.kneeAngleMax_deg))
         throw InvalidParameter(where, "task knee_angle_max_deg", m_task.kneeAngleMax_deg, "must exceed the minimum");
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <sstream>
 
 namespace vo2sim {
 
@@ -112,40 +113,50 @@ double MuscleParameters::calcMaxFascicleLength(const MuscleTissue& tissue) const
 
 void MuscleParameters::validate(const MuscleTissue& tissue) const {
     const std::string w = "muscle '" + (name.empty() ? std::string("unnamed") : name) + "'";
-    auto positive = [&](const char* n, double v) {
-        if (!(std::isfinite(v) && v > 0)) throw InvalidParameter(w, n, v, "must be finite and > 0");
+    auto range = [](double lo, double hi, bool loOpen) {
+        std::ostringstream o;
+        o << (loOpen ? "(" : "[") << lo << ", " << hi << "]";
+        return o.str();
     };
-    positive("F0_N", maxIsometricForce);
-    positive("L0_m", optimalFiberLength);
-    positive("tendon_slack_length_m", tendonSlackLength);
+    auto within = [&](const char* n, double v, double lo, double hi, bool loOpen, const char* why) {
+        if (!((loOpen ? v > lo : v >= lo) && v <= hi))
+            throw InvalidParameter(w, n, v, "must be in " + range(lo, hi, loOpen) + " (" + why + ")");
+    };
+    within("F0_N", maxIsometricForce, 0, kMaxIsometricForce_N, true, "N; the strongest human muscles reach about 8000");
+    within("L0_m", optimalFiberLength, 0, kMaxLength_m, true, "m; the longest human fascicles are about 0.5");
+    within("tendon_slack_length_m", tendonSlackLength, 0, kMaxLength_m, true, "m; the longest human tendons are about 0.4");
     if (std::isnan(tendonLengthAtF0)) {
-        if (!(std::isfinite(tendonLengthAtF0OverSlack) && tendonLengthAtF0OverSlack >= 1.0))
-            throw InvalidParameter(w, "tendon_length_at_F0_over_slack", tendonLengthAtF0OverSlack,
-                                   "must be >= 1 (a tendon carries F0 only when stretched)");
-    } else if (!(std::isfinite(tendonLengthAtF0) && tendonLengthAtF0 >= tendonSlackLength)) {
-        throw InvalidParameter(w, "tendon_length_at_F0_m", tendonLengthAtF0,
-                               "must be finite and >= the tendon slack length");
+        within("tendon_length_at_F0_over_slack", tendonLengthAtF0OverSlack, 1.0, kMaxTendonStrainRatio, false,
+               "a tendon carries F0 only when stretched, and tears at 10-15 % strain");
+    } else {
+        within("tendon_length_at_F0_m", tendonLengthAtF0, tendonSlackLength, kMaxTendonStrainRatio * tendonSlackLength,
+               false, "m; from the slack length to 1.2 times it: tendons tear at 10-15 % strain");
     }
-    if (!(slowFraction >= 0 && slowFraction <= 1))
-        throw InvalidParameter(w, "slow_fraction", slowFraction, "must be in [0, 1]");
-    if (!(fullRecruitmentExcitation > 0 && fullRecruitmentExcitation <= 1))
-        throw InvalidParameter(w, "Ur", fullRecruitmentExcitation, "must be in (0, 1]");
-    if (!std::isnan(mass)) positive("mass_kg", mass);
-    if (!(effectiveMassFraction > 0 && effectiveMassFraction <= 1))
-        throw InvalidParameter(w, "effective_mass_fraction", effectiveMassFraction, "must be in (0, 1]");
+    within("slow_fraction", slowFraction, 0, 1, false, "a fraction of the PCSA");
+    within("Ur", fullRecruitmentExcitation, 0, 1, true, "the excitation that recruits every unit");
+    if (!std::isnan(mass)) within("mass_kg", mass, 0, kMaxMass_kg, true, "kg; the heaviest human muscle is about 1");
+    within("effective_mass_fraction", effectiveMassFraction, 0, 1, true, "a share of the mass");
+    // Lmax: at most kMaxMaxFascicleLength, and no more than F0 of passive force at L0.
+    auto checkLmax = [&](const char* n, double given, double Lmax) {
+        const std::string value = n == std::string("Lmax") ? "" : "gives Lmax = " + std::to_string(Lmax) + ", which ";
+        if (!(Lmax > 0 && Lmax <= kMaxMaxFascicleLength))
+            throw InvalidParameter(w, n, given, value + "must be in (0, 3] (L0 units: fibres tear long before three "
+                                                        "times their optimal length)");
+        const double passive = tissue.calcParallelElasticForceElastic(1.0, Lmax);
+        if (!(passive <= kMaxPassiveForceAtL0))
+            throw InvalidParameter(w, n, given, value + "gives a passive force of " + std::to_string(passive) +
+                                                    " F0 at the optimal length; at most 1 F0 (a resting muscle at "
+                                                    "L0 is nearly slack: Lmax above about 0.835 with VM4's tissue)");
+    };
     if (std::isnan(maxFascicleLength)) {
         if (std::isnan(maxPathLength))
             throw InvalidParameter(w, "Lmax", maxFascicleLength,
                                    "not given: set the maximal fascicle length Lmax (L0 units) or "
                                    "the maximal musculotendon path length");
-        positive("path_length_max_m", maxPathLength);
-        const double Lmax = calcMaxFascicleLength(tissue);
-        if (!(Lmax > 0))
-            throw InvalidParameter(w, "path_length_max_m", maxPathLength,
-                                   "gives Lmax = " + std::to_string(Lmax) +
-                                       " <= 0: shorter than the stretched tendon");
+        within("path_length_max_m", maxPathLength, 0, kMaxPathLength_m, true, "m; a leg's length");
+        checkLmax("path_length_max_m", maxPathLength, calcMaxFascicleLength(tissue));
     } else {
-        positive("Lmax", maxFascicleLength);
+        checkLmax("Lmax", maxFascicleLength, maxFascicleLength);
     }
 }
 
