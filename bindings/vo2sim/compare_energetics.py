@@ -19,7 +19,6 @@ writes ``DIR/comparison.json`` (format ``vo2sim.energetics_comparison``) and a s
 from __future__ import annotations
 
 import html
-import json
 import os
 from typing import Dict, List, Sequence
 
@@ -45,16 +44,12 @@ COMPARISON_FORMAT = "vo2sim.energetics_comparison"
 
 
 def read_results(path: str) -> dict:
-    """A results.json (or the directory holding one) of ``vo2sim predict``."""
+    """A results.json (or the directory holding one) of ``vo2sim predict``, read within
+    jsonfile's limits and checked against its schema (DataFileError naming the file and key)."""
+    from . import jsonfile
     p = os.path.join(path, "results.json") if os.path.isdir(path) else path
-    try:
-        with open(p) as f:
-            doc = json.load(f)
-    except (OSError, json.JSONDecodeError) as e:
-        raise _core.InvalidParameterError(f"compare-energetics: cannot read {p}: {e}")
-    if doc.get("format") != "vo2sim.predict_results":
-        raise _core.InvalidParameterError(f"compare-energetics: {p}: not a vo2sim predict results file "
-                                          f"(format {doc.get('format')!r})")
+    doc = jsonfile.read(p, "results file")
+    jsonfile.validate(doc, "predict_results", p)
     doc["_path"] = p
     return doc
 

@@ -13,13 +13,26 @@ Start a cluster, then give its scheduler's address::
 from __future__ import annotations
 
 import dataclasses
+import logging
+import time
 from typing import Dict, Optional
 
 import numpy as np
 
 from . import _core
 
-__all__ = ["TaskSpec", "LocalEvaluator", "DaskEvaluator", "make_evaluator"]
+__all__ = ["TaskSpec", "LocalEvaluator", "DaskEvaluator", "ClusterLostError", "make_evaluator",
+           "DEFAULT_WORKER_TIMEOUT_S"]
+
+#: How long a run waits for a worker (at connection, and whenever none is left) before it gives
+#: up with ClusterLostError (predict and sensitivity --worker-timeout-s).
+DEFAULT_WORKER_TIMEOUT_S = 60.0
+
+
+class ClusterLostError(_core.Vo2simError):
+    """The Dask cluster went away during a run: its scheduler, or every worker for longer than
+    the worker timeout. The message says what happened; the run's checkpoints are kept, and the
+    same command with --resume continues it once a cluster is back."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,26 +114,33 @@ class DaskEvaluator:
     file system; an energetics JSON file is read by the workers from the same path."""
 
     def __init__(self, address: str, spec: TaskSpec = TaskSpec(), timeout_s: float = 10.0,
-                 worker_timeout_s: float = 60.0):
+                 worker_timeout_s: float = DEFAULT_WORKER_TIMEOUT_S, poll_s: float = 1.0):
+        from .checks import require_number
+        require_number("--scheduler", "worker_timeout_s", worker_timeout_s, 0, 86400, lo_open=True, why="s")
         try:
             from distributed import Client
         except ImportError as e:  # pragma: no cover - dask is a dependency
             raise _core.InvalidParameterError(f"--scheduler {address}: the distributed package is missing ({e})")
+        # The client's own log would print a traceback for each failed reconnection when the
+        # scheduler goes away; every failure this process sees is reported once, as the
+        # ClusterLostError (or the task's error) that says what happened. Restored by close().
+        self._restore_logs = _silence_distributed_logs()
         try:
             self.client = Client(address, timeout=timeout_s)
         except (OSError, TimeoutError) as e:
+            self._restore_logs()
             raise _core.InvalidParameterError(f"--scheduler {address}: cannot reach the scheduler: {e}")
         try:
             self.client.wait_for_workers(1, timeout=worker_timeout_s)
         except (OSError, TimeoutError) as e:
-            self.client.close()
+            self.close()
             raise _core.InvalidParameterError(
                 f"--scheduler {address}: no worker joined within {worker_timeout_s:g} s (start one with "
                 f"`dask worker {address}`): {e}")
         versions = self.client.run(_worker_version)
         other = {w: v for w, v in versions.items() if v != _core.__version__}
         if other:
-            self.client.close()
+            self.close()
             raise _core.InvalidParameterError(
                 f"--scheduler {address}: worker(s) run another vo2sim version than this one ({_core.__version__}): "
                 + ", ".join(f"{w}: {v}" for w, v in sorted(other.items())))
@@ -128,27 +148,89 @@ class DaskEvaluator:
             with open(spec.model) as f:
                 spec = dataclasses.replace(spec, model_json=f.read())
         self.spec, self.address = spec, address
+        self.worker_timeout_s, self.poll_s = float(worker_timeout_s), float(poll_s)
         _task(spec)  # the same model, parsed here: fail now, not on the workers
+
+    def _workers(self) -> dict:
+        return self.client.scheduler_info().get("workers", {})
 
     @property
     def slots(self) -> int:
         """Worker threads now in the cluster."""
-        info = self.client.scheduler_info()
-        return max(1, sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()))
+        return max(1, sum(w.get("nthreads", 1) for w in self._workers().values()))
 
     def __call__(self, P: np.ndarray, settings: dict) -> dict:
         P = np.asarray(P, dtype=float)
-        chunks = [c for c in np.array_split(P, min(len(P), self.slots)) if len(c)]
-        futures = self.client.map(_run_chunk, [self.spec] * len(chunks), chunks, [settings] * len(chunks),
-                                  [1] * len(chunks), pure=False)
+        try:
+            chunks = [c for c in np.array_split(P, min(len(P), self.slots)) if len(c)]
+            futures = self.client.map(_run_chunk, [self.spec] * len(chunks), chunks, [settings] * len(chunks),
+                                      [1] * len(chunks), pure=False)
+            self._wait(futures)
+        except ClusterLostError:
+            raise
+        except Exception as e:  # the connection to the scheduler broke (its errors vary by version)
+            if "Cancelled" in type(e).__name__:
+                raise self._lost("the scheduler went away and its work was cancelled") from None
+            raise self._lost(f"the scheduler stopped answering ({type(e).__name__}: "
+                             f"{(str(e).splitlines() or [''])[0][:160]})") from None
+        if any(f.status == "error" for f in futures):
+            return _merge(self.client.gather(futures))  # raises the task's own error (a bad setting, say)
+        if not all(f.status == "finished" for f in futures):
+            raise self._lost("the scheduler went away and its work was cancelled")
         return _merge(self.client.gather(futures))
+
+    def _wait(self, futures) -> None:
+        """Until every future is done. A worker lost while others remain costs only time (its
+        work is rescheduled, the results are the same); no worker at all for worker_timeout_s
+        is ClusterLostError."""
+        from distributed import wait
+        alone_since = None
+        while True:
+            try:
+                wait(futures, timeout=self.poll_s)
+                return
+            except TimeoutError:
+                pass
+            if self.client.status not in ("running", "connecting"):
+                raise self._lost(f"the client lost its scheduler (status {self.client.status})")
+            if self._workers():
+                alone_since = None
+            elif alone_since is None:
+                alone_since = time.monotonic()
+            elif time.monotonic() - alone_since > self.worker_timeout_s:
+                raise self._lost(f"no worker was left for {self.worker_timeout_s:g} s (--worker-timeout-s)")
+
+    def _lost(self, what: str) -> ClusterLostError:
+        return ClusterLostError(f"Dask cluster {self.address}: {what}")
 
     def describe(self) -> str:
         return f"Dask cluster {self.address} ({self.slots} worker threads)"
 
     def close(self) -> None:
-        self.client.close()
+        try:
+            self.client.close(timeout=self.poll_s + 2.0 if hasattr(self, "poll_s") else 10.0)
+        except Exception:  # a scheduler that is gone cannot be said goodbye to
+            pass
+        finally:
+            self._restore_logs()
 
 
-def make_evaluator(scheduler: Optional[str], spec: TaskSpec = TaskSpec(), threads: Optional[int] = None):
-    return DaskEvaluator(scheduler, spec) if scheduler else LocalEvaluator(spec, threads)
+def _silence_distributed_logs():
+    """Set every logger of the distributed package to CRITICAL (they set their own levels, so
+    the parent's is not enough); returns the function that restores them."""
+    import distributed  # noqa: F401  (configures its loggers)
+    names = ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+    before = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL)
+
+    def restore():
+        for n, level in before.items():
+            logging.getLogger(n).setLevel(level)
+    return restore
+
+
+def make_evaluator(scheduler: Optional[str], spec: TaskSpec = TaskSpec(), threads: Optional[int] = None,
+                   worker_timeout_s: float = DEFAULT_WORKER_TIMEOUT_S):
+    return DaskEvaluator(scheduler, spec, worker_timeout_s=worker_timeout_s) if scheduler \
+        else LocalEvaluator(spec, threads)

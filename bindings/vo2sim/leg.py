@@ -23,6 +23,7 @@ from typing import Dict, Iterable, List, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
+from .checks import is_number, require_integer
 
 __all__ = ["Leg", "MuscleGeometry", "LegGeometry", "InverseDynamicsResult", "target_trajectory"]
 
@@ -47,6 +48,11 @@ def to_study_angle_deg(q_rad):
     return 180.0 + np.degrees(np.asarray(q_rad, dtype=float))
 
 
+#: Samples per cycle of inverse dynamics: every sample is a Simbody realization and some 20
+#: series; 100,000 take about a second and 16 MB.
+MAX_SAMPLES_PER_CYCLE = 100_000
+
+
 def target_trajectory(time_s, angle_min_deg: float = 90.0, angle_max_deg: float = 170.0,
                       period_s: float = 1.0):
     """The study's target: theta_d(t) = mid - amp cos(2 pi t / T), starting flexed.
@@ -55,8 +61,10 @@ def target_trajectory(time_s, angle_min_deg: float = 90.0, angle_max_deg: float 
     if not (angle_max_deg > angle_min_deg):
         raise _core.InvalidParameterError(
             f"target trajectory: invalid angle_max_deg = {angle_max_deg}: must exceed angle_min_deg = {angle_min_deg}")
-    if not (period_s > 0):
-        raise _core.InvalidParameterError(f"target trajectory: invalid period_s = {period_s}: must be > 0")
+    lo, hi = _core.KneeModel.PERIOD_RANGE_S  # the task period's physical range, defined in C++ (KneeModel)
+    if not (is_number(period_s) and lo <= period_s <= hi):
+        raise _core.InvalidParameterError(f"target trajectory: invalid period_s = {period_s!r}: must be in "
+                                          f"[{lo:g}, {hi:g}] s (the study's cycle is 1 s)")
     t = np.asarray(time_s, dtype=float)
     mid, amp, w = 0.5 * (angle_min_deg + angle_max_deg), 0.5 * (angle_max_deg - angle_min_deg), 2 * math.pi / period_s
     q = np.radians(mid - amp * np.cos(w * t) - 180.0)
@@ -202,13 +210,12 @@ class Leg:
         lo = task["knee_angle_min_deg"] if angle_min_deg is None else angle_min_deg
         hi = task["knee_angle_max_deg"] if angle_max_deg is None else angle_max_deg
         T = task["period_s"] if period_s is None else period_s
-        if not (math.isfinite(load_W) and load_W >= 0):
-            raise _core.InvalidParameterError(f"inverse dynamics: invalid load_W = {load_W}: must be >= 0")
-        if int(samples_per_cycle) < 8:
-            raise _core.InvalidParameterError(
-                f"inverse dynamics: invalid samples_per_cycle = {samples_per_cycle}: must be >= 8")
+        if not is_number(load_W):
+            raise _core.InvalidParameterError(f"inverse dynamics: invalid load_W = {load_W!r}: must be a number (W)")
+        _core.check_ergometer_load(float(load_W), "inverse dynamics")
+        n = require_integer("inverse dynamics", "samples_per_cycle", samples_per_cycle, 8, MAX_SAMPLES_PER_CYCLE)
         self._check_angles(np.array([lo, hi]))
-        t = np.linspace(0.0, T, int(samples_per_cycle) + 1)
+        t = np.linspace(0.0, T, n + 1)
         q, qd, qdd = target_trajectory(t, lo, hi, T)
         r = self.system.inverse_dynamics(t, q, qd, qdd, float(load_W))
         return _inverse_result(r, float(load_W))

@@ -24,6 +24,7 @@ from typing import Any, Dict, Optional, Union
 import numpy as np
 
 from . import _core
+from .checks import is_integer, require_integer, require_number
 
 __all__ = ["Muscle", "MuscleTrajectory", "FIBER_TYPES"]
 
@@ -186,6 +187,9 @@ class Muscle:
                 setattr(p, attr, float(value))
         if Lmax is not None:
             p.path_length_max_m = math.nan
+        if not is_integer(units_per_fiber_type):  # its range is the core's
+            raise _core.InvalidParameterError(f"muscle: invalid units_per_fiber_type = {units_per_fiber_type!r}: "
+                                              f"must be an integer")
         self.options = dict(recruitment=recruitment, units_per_fiber_type=int(units_per_fiber_type),
                             activation_scaling=activation_scaling, lengthening=lengthening,
                             recovery=recovery, velocity_normalization=velocity_normalization,
@@ -287,12 +291,13 @@ class Muscle:
         the steady isometric fascicle would sit at ``fascicle_length_norm``; then held again.
         The summary is taken when the fascicle passes ``fascicle_length_norm``."""
         _check_unit("excitation", excitation)
-        if not (math.isfinite(velocity_L0_per_s) and velocity_L0_per_s != 0):
-            raise _core.InvalidParameterError(
-                f"isovelocity: invalid velocity_L0_per_s = {velocity_L0_per_s}: must be finite and non-zero")
-        if not (excursion_L0 > 0):
-            raise _core.InvalidParameterError(
-                f"isovelocity: invalid excursion_L0 = {excursion_L0}: must be > 0")
+        require_number("isovelocity", "velocity_L0_per_s", velocity_L0_per_s, -MAX_SPEED_L0_PER_S, MAX_SPEED_L0_PER_S,
+                       why="L0/s; a fascicle's maximal shortening speed is about 10 L0/s")
+        if velocity_L0_per_s == 0:
+            raise _core.InvalidParameterError("isovelocity: invalid velocity_L0_per_s = 0: must be non-zero")
+        require_number("isovelocity", "excursion_L0", excursion_L0, 0, MAX_EXCURSION_L0, lo_open=True,
+                       why="L0; a fascicle works within about 0.5-1.6 L0")
+        require_number("isovelocity", "hold_s", hold_s, 0, MAX_HOLD_S)
         L0 = self._core.L0_m
         centre = self._core.calc_isometric_musculotendon_length(excitation, fascicle_length_norm)
         sign = math.copysign(1.0, velocity_L0_per_s)
@@ -315,6 +320,8 @@ class Muscle:
         fascicle at ``fascicle_length_norm`` at the end excitation): force against excitation."""
         _check_unit("excitation_start", excitation_start)
         _check_unit("excitation_end", excitation_end)
+        require_number("ramp", "ramp_duration_s", ramp_duration_s, 0, MAX_HOLD_S, lo_open=True)
+        require_number("ramp", "hold_s", hold_s, 0, MAX_HOLD_S)
         lmt = self._core.calc_isometric_musculotendon_length(excitation_end, fascicle_length_norm)
         protocol = dict(experiment="ramp", excitation_start=excitation_start,
                         excitation_end=excitation_end, ramp_duration_s=ramp_duration_s,
@@ -337,29 +344,35 @@ class Muscle:
         L_mean puts the passive fascicle at ``fascicle_length_norm``. The summary covers the
         last cycle."""
         _check_unit("excitation", excitation)
-        if not (frequency_Hz > 0 and math.isfinite(frequency_Hz)):
-            raise _core.InvalidParameterError(
-                f"workloop: invalid frequency_Hz = {frequency_Hz}: must be finite and > 0")
-        if int(cycles) < 1:
-            raise _core.InvalidParameterError(f"workloop: invalid cycles = {cycles}: must be >= 1")
+        require_number("workloop", "frequency_Hz", frequency_Hz, 0, MAX_FREQUENCY_HZ, lo_open=True,
+                       why="muscles are cycled at up to about 100 Hz (insect flight muscle)")
+        cycles = require_integer("workloop", "cycles", cycles, 1, 1000)
+        # The pulse's onset and duration and the sinusoid's amplitude are checked by the core.
         T = 1.0 / frequency_Hz
         L0 = self._core.L0_m
         mean = self._core.calc_isometric_musculotendon_length(0.0, fascicle_length_norm)
         protocol = dict(experiment="workloop", frequency_Hz=frequency_Hz,
                         amplitude_L0=amplitude_L0, excitation=excitation,
-                        onset_phase=onset_phase, duty=duty, cycles=int(cycles),
+                        onset_phase=onset_phase, duty=duty, cycles=cycles,
                         fascicle_length_norm=fascicle_length_norm, mean_length_m=mean)
         return self.simulate(
             _core.Excitation.pulse(excitation, onset_phase * T, duty * T, T),
             _core.LengthTrajectory.sinusoid(mean, amplitude_L0 * L0, frequency_Hz),
-            int(cycles) * T, output_interval_s, protocol=protocol, **kw)
+            cycles * T, output_interval_s, protocol=protocol, **kw)
 
 
 # -- summaries --------------------------------------------------------------------------------
 
+#: Ranges of the experiments' protocol quantities (the experiment's duration and samples are
+#: bounded by the core, MuscleExperiment).
+MAX_SPEED_L0_PER_S = 20.0   #: twice a fast fascicle's maximal shortening speed (about 10 L0/s)
+MAX_EXCURSION_L0 = 1.0      #: a fascicle works within about 0.5-1.6 L0
+MAX_HOLD_S = 600.0          #: a hold or ramp of ten minutes; the experiments take seconds
+MAX_FREQUENCY_HZ = 100.0    #: the fastest cycling muscles (insect flight muscle) work near 100 Hz
+
+
 def _check_unit(name: str, value: float) -> None:
-    if not (0.0 <= value <= 1.0):
-        raise _core.InvalidParameterError(f"muscle experiment: invalid {name} = {value}: must be in [0, 1]")
+    require_number("muscle experiment", name, value, 0.0, 1.0)
 
 
 def _ratio(a: float, b: float) -> Optional[float]:

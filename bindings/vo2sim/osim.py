@@ -25,6 +25,7 @@ Simbody and must not share a process with vo2sim).
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import xml.etree.ElementTree as ET
 from typing import Any, Dict, List, Optional
@@ -49,11 +50,24 @@ class OsimModel:
     unsupported: List[str]
 
 
-def _vec(text: Optional[str], n: int, where: str) -> List[float]:
+def _floats(text: Optional[str], where: str) -> List[float]:
+    """The finite numbers of a whitespace-separated list (inf and NaN are no model value)."""
     try:
         values = [float(v) for v in (text or "").split()]
     except ValueError as e:
-        raise OsimImportError(f"{where}: not a list of numbers: {text!r}") from e
+        raise OsimImportError(f"{where}: not a list of numbers: {_short(text)}") from e
+    if not all(math.isfinite(v) for v in values):
+        raise OsimImportError(f"{where}: not a list of finite numbers: {_short(text)}")
+    return values
+
+
+def _short(text: Optional[str]) -> str:
+    r = repr(text)
+    return r if len(r) <= 80 else r[:77] + "..."
+
+
+def _vec(text: Optional[str], n: int, where: str) -> List[float]:
+    values = _floats(text, where)
     if len(values) != n:
         raise OsimImportError(f"{where}: expected {n} numbers, found {len(values)}: {text!r}")
     return values
@@ -72,9 +86,12 @@ def _num(elem: Optional[ET.Element], where: str) -> float:
     if elem is None or elem.text is None:
         raise OsimImportError(f"{where}: missing")
     try:
-        return float(elem.text)
+        v = float(elem.text)
     except ValueError as e:
-        raise OsimImportError(f"{where}: not a number: {elem.text!r}") from e
+        raise OsimImportError(f"{where}: not a number: {_short(elem.text)}") from e
+    if not math.isfinite(v):
+        raise OsimImportError(f"{where}: not a finite number: {_short(elem.text)}")
+    return v
 
 
 class _Reader:
@@ -122,11 +139,8 @@ class _Reader:
             slope, intercept = _vec(f.findtext("coefficients"), 2, where + "/LinearFunction/coefficients")
             return {"type": "linear", "slope": slope, "intercept": intercept}
         if f.tag == "SimmSpline":
-            try:
-                x = [float(v) for v in (f.findtext("x") or "").split()]
-                y = [float(v) for v in (f.findtext("y") or "").split()]
-            except ValueError as e:
-                raise OsimImportError(f"{where}/SimmSpline: not a list of numbers") from e
+            x = _floats(f.findtext("x"), where + "/SimmSpline/x")
+            y = _floats(f.findtext("y"), where + "/SimmSpline/y")
             if len(x) != len(y) or len(x) < 2:
                 raise OsimImportError(f"{where}/SimmSpline: {len(x)} x and {len(y)} y values")
             return {"type": "simm_spline", "x": x, "y": y}
@@ -147,7 +161,10 @@ class _Reader:
             else:
                 inertia = [_num(b.find(f"inertia_{k}"), w + f"/inertia_{k}")
                            for k in ("xx", "yy", "zz", "xy", "xz", "yz")]
-            out[name] = {"mass_kg": _num(b.find("mass"), w + "/mass"),
+            mass = _num(b.find("mass"), w + "/mass")
+            if mass < 0:
+                raise OsimImportError(f"{w}/mass: {mass:g} kg: a mass must be >= 0")
+            out[name] = {"mass_kg": mass,
                          "mass_center_m": _vec(b.findtext("mass_center"), 3, w + "/mass_center"),
                          "inertia_about_com_kgm2": inertia}
             wraps = b.find("WrapObjectSet/objects")

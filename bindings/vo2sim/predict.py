@@ -29,9 +29,11 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _core
-from .evaluate import TaskSpec, make_evaluator
+from .evaluate import DEFAULT_WORKER_TIMEOUT_S, ClusterLostError, TaskSpec, make_evaluator
 from .optimize import CMAES, Bounds, CMAOptions, GAOptions, GeneticAlgorithm, GenerationRecord, OptimizerError
-from .optimize.common import write_json_atomically
+from . import jsonfile
+from .checks import is_number, require_integer, require_number
+from .optimize.common import check_max_generations, check_population_size, write_json_atomically
 from .task import DEFAULT_SETTINGS, QUADRICEPS
 
 __all__ = ["PredictSettings", "PRESETS", "predict", "run_trial", "choose_start", "continuation_order",
@@ -43,6 +45,12 @@ STUDY_LOADS_W = (0.0, 11.0, 23.5, 35.5, 47.0)
 ERROR_LIMIT_DEG2S = 5.0
 STARTS = ("random", "typical", "continuation")
 INFEASIBLE_OFFSET = 1e6
+#: A run's size: trials per load and loads (trial_seed keeps every trial's seed distinct within them).
+MAX_TRIALS = 1000
+MAX_LOADS = 100
+#: The largest run seed whose trial seeds (trial_seed) stay below 2**32 - 1, the limit of pycma's
+#: seeding (numpy's legacy generator): 42948.
+MAX_SEED = (2 ** 32 - 2 - (MAX_LOADS * MAX_TRIALS - 1)) // (MAX_LOADS * MAX_TRIALS)
 #: Names the rule continuation_order and choose_start follow; recorded in the settings of a
 #: continuation run, so that a resume refuses checkpoints made under another rule.
 CONTINUATION_RULE = "typical-best load, extremes, gap middles; winners and neighbours' interpolation (2)"
@@ -75,33 +83,37 @@ class PredictSettings:
     ga_options: Tuple[Tuple[str, object], ...] = ()
 
     def validate(self) -> None:
+        """Raise InvalidParameterError (or OptimizerError, a ValueError too) naming the first
+        invalid setting and its range; called before anything is written."""
         def bad(name, v, req):
             raise _core.InvalidParameterError(f"predict: invalid {name} = {v!r}: {req}")
-        if not self.loads_W:
+        if not isinstance(self.loads_W, (tuple, list)) or not self.loads_W:
             bad("loads_W", self.loads_W, "give at least one load")
+        if len(self.loads_W) > MAX_LOADS:
+            bad("loads_W", len(self.loads_W),
+                f"at most {MAX_LOADS} loads (the loads' seeds are distinct up to {MAX_LOADS})")
         for P in self.loads_W:
-            if not (math.isfinite(P) and P >= 0):
-                bad("load_W", P, "must be finite and >= 0")
-        if not (isinstance(self.trials, int) and 1 <= self.trials <= 1000):
-            bad("trials", self.trials, "must be an integer in [1, 1000] (the trials' seeds are distinct up to 1000)")
-        if len(self.loads_W) > 100:
-            bad("loads_W", len(self.loads_W), "at most 100 loads (the loads' seeds are distinct up to 100)")
+            if not is_number(P):
+                bad("load_W", P, "must be a number (W)")
+            _core.check_ergometer_load(float(P), "predict")  # the ergometer's range, written once in C++
+        require_integer("predict", "trials", self.trials, 1, MAX_TRIALS,
+                        f"the trials' seeds are distinct up to {MAX_TRIALS}")
         if self.optimizer not in ("cmaes", "ga"):
             bad("optimizer", self.optimizer, "must be cmaes or ga")
         if self.cost not in ("constrained", "weighted"):
             bad("cost", self.cost, "must be constrained or weighted")
-        if not (self.energy_weight >= 0 and math.isfinite(self.energy_weight)):
-            bad("energy_weight", self.energy_weight, "must be finite and >= 0")
-        if not (isinstance(self.max_generations, int) and self.max_generations >= 1):
-            bad("max_generations", self.max_generations, "must be an integer >= 1")
-        if self.population_size is not None and not (isinstance(self.population_size, int) and self.population_size >= 2):
-            bad("population_size", self.population_size, "must be an integer >= 2")
+        require_number("predict", "energy_weight", self.energy_weight, 0)
+        check_max_generations("predict", self.max_generations)
+        if self.population_size is not None:
+            check_population_size("predict", self.population_size, self.max_generations)
         if self.start not in STARTS:
             bad("start", self.start, f"must be one of {', '.join(STARTS)}")
-        if not (isinstance(self.seed, int) and self.seed >= 0):
-            bad("seed", self.seed, "must be an integer >= 0")
-        if not (math.isfinite(self.sigma0) and 0 < self.sigma0 <= 1):
-            bad("sigma0", self.sigma0, "must be in (0, 1] (a fraction of each parameter's range)")
+        require_integer("predict", "seed", self.seed, 0, MAX_SEED,
+                        "a trial's seed, seed x 100000 + load x 1000 + trial, must stay below 2**32 - 1, "
+                        "the optimizers' limit")
+        require_number("predict", "sigma0", self.sigma0, 0, 1, lo_open=True, why="a fraction of each parameter's range")
+        if not isinstance(self.quadriceps_only, bool):
+            bad("quadriceps_only", self.quadriceps_only, "must be True or False")
         if self.ga_options:
             names = dict(self.ga_options)
             if self.optimizer != "ga":
@@ -110,12 +122,18 @@ class PredictSettings:
                 if k not in GA_OPTION_NAMES:
                     bad("ga_options", k, f"not a GA option; one of {', '.join(GA_OPTION_NAMES)}")
             try:
-                GAOptions(**names).resolved(39)
+                GAOptions(population_size=self.population_size, max_generations=self.max_generations,
+                          **names).resolved(39)
             except OptimizerError as e:
                 bad("ga_options", names, str(e))
         # The knee task checks this too, but only once the run has begun writing its checkpoints.
-        if not (isinstance(self.num_cycles, int) and 1 <= self.num_cycles <= 1000):
-            bad("num_cycles", self.num_cycles, "must be an integer in [1, 1000]")
+        require_integer("predict", "num_cycles", self.num_cycles, 1, 1000)
+
+
+def trial_seed(seed: int, load_index: int, trial: int) -> int:
+    """The seed of trial `trial` at the load_index-th load: distinct for every trial and load of
+    a run (MAX_TRIALS per load, MAX_LOADS loads), and of runs whose seeds differ."""
+    return seed * (MAX_LOADS * MAX_TRIALS) + load_index * MAX_TRIALS + trial
 
 
 #: ``quick``: the README's main command, about 8 minutes on 2 cores; one CMA-ES trial per load (a
@@ -298,6 +316,13 @@ def continuation_order(task, evaluate, s: PredictSettings) -> Tuple[List[int], d
 
 
 def _quadriceps_indices(task) -> List[int]:
+    """The four quadriceps' positions in the task's muscles; InvalidParameterError naming the
+    missing ones (the knee-extensor VO2 is their metabolic rate, so every prediction needs them)."""
+    missing = [c for c in QUADRICEPS if c not in task.muscle_codes]
+    if missing:
+        raise _core.InvalidParameterError(
+            f"predict: invalid knee model = {task.model.name!r}: it lacks the quadriceps {' '.join(missing)} "
+            f"(muscles: {' '.join(task.muscle_codes)}); the knee-extensor VO2 is the quadriceps' metabolic rate")
     return [task.muscle_codes.index(c) for c in QUADRICEPS]
 
 
@@ -345,25 +370,41 @@ def _full_parameters(task, x: np.ndarray, quadriceps_only: bool) -> np.ndarray:
 # -- the pipeline ----------------------------------------------------------------------------------
 
 def predict(settings: PredictSettings, out_dir: str, *, resume: bool = False, scheduler: Optional[str] = None,
-            spec: TaskSpec = TaskSpec(), report: bool = True, log=sys.stderr) -> dict:
+            spec: TaskSpec = TaskSpec(), report: bool = True, log=sys.stderr,
+            worker_timeout_s: float = DEFAULT_WORKER_TIMEOUT_S) -> dict:
     """Run every trial at every load (checkpointing after each generation in out_dir/checkpoints),
     choose the predictions, write results.json and report.html (atomically) and return the
-    results document."""
+    results document. With a Dask `scheduler`, a cluster that goes away (the scheduler, or every
+    worker for `worker_timeout_s`) ends the run with ClusterLostError; its checkpoints are kept
+    for a resume."""
     settings.validate()
     task = spec.build_task()
-    evaluate = make_evaluator(scheduler, spec)  # before anything is written: a bad scheduler leaves no files
+    _quadriceps_indices(task)  # a model without the quadriceps is refused before anything is written
+    # Before anything is written: a bad scheduler leaves no files.
+    evaluate = make_evaluator(scheduler, spec, worker_timeout_s=worker_timeout_s)
     try:
         return _predict(settings, out_dir, resume, scheduler, spec, report, log, task, evaluate)
+    except ClusterLostError as e:
+        raise ClusterLostError(f"predict: {e}. The finished generations are checkpointed in "
+                               f"{os.path.join(out_dir, 'checkpoints')}: once the cluster is back, run the same "
+                               f"command with --resume to continue") from None
     finally:
         evaluate.close()
+
+
+def read_document(path: str, schema: str, what: str):
+    """A document vo2sim wrote, read within jsonfile's limits and checked against `schema`
+    (DataFileError naming the file and the key; a --resume stops there, before writing)."""
+    doc = jsonfile.read(path, what)
+    jsonfile.validate(doc, schema, path)
+    return doc
 
 
 def record_settings(path: str, doc: dict, resume: bool, what: str) -> None:
     """Write the settings a run's outputs are made with to `path`; on a resume, first refuse if
     it records other ones, naming the differing keys (a resume must not mix settings)."""
     if resume and os.path.exists(path):
-        with open(path) as f:
-            old = json.load(f)
+        old = read_document(path, "run_settings", "settings")
         new = json.loads(json.dumps(doc))  # as it would read back (tuples become lists)
         if old != new:
             keys = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
@@ -398,12 +439,11 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
         trials = []
         start_x, start = None, None  # a continuation start: chosen once per load, when first needed
         for ti in range(settings.trials):
-            seed = settings.seed * 100000 + li * 1000 + ti
+            seed = trial_seed(settings.seed, li, ti)
             base = os.path.join(ck_dir, f"load{li}_trial{ti}")
             done_path = base + ".done.json"
             if resume and os.path.exists(done_path):
-                with open(done_path) as f:
-                    trials.append(json.load(f))
+                trials.append(read_document(done_path, "predict_trial", "finished trial"))
                 done_trials += 1
                 resumed_trials += 1
                 continue
@@ -562,23 +602,10 @@ _COMPARED_SETTINGS = ("loads_W", "trials", "optimizer", "cost", "energy_weight",
 
 
 def check_baseline(baseline, source: str = "baseline") -> None:
-    """Raise InvalidParameterError naming the file, load and key unless ``baseline`` has what
-    ``compare_results`` reads (so a bad baseline is refused before a run, not after it)."""
-    def bad(where, what):
-        raise _core.InvalidParameterError(f"--compare {source}: {where}: {what}")
-    if not isinstance(baseline, dict) or not isinstance(baseline.get("loads"), list) or not baseline["loads"]:
-        bad("'loads'", "missing or empty: not a vo2sim predict results.json")
-    for i, l in enumerate(baseline["loads"]):
-        if not isinstance(l, dict):
-            bad(f"loads[{i}]", "not an object")
-        for k in _COMPARED_LOAD_KEYS:
-            v = l.get(k)
-            if k == "movement_error_deg2s_per_cycle":
-                ok = isinstance(v, list) and len(v) > 0 and isinstance(v[-1], (int, float))
-            else:
-                ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            if not ok:
-                bad(f"loads[{i}].{k}", f"missing or not a finite number (got {v!r})")
+    """Raise DataFileError naming the file and the key unless ``baseline`` is a predict results
+    document (its schema, vo2sim/schemas/predict_results.schema.json; the time series may be
+    left out), so that a bad baseline is refused before a run, not after it."""
+    jsonfile.validate(baseline, "predict_results", f"--compare {source}")
 
 
 def compare_results(current: dict, baseline: dict, tolerances: Optional[dict] = None) -> Tuple[bool, List[str]]:

@@ -42,9 +42,9 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _core
-from .evaluate import TaskSpec
+from .evaluate import DEFAULT_WORKER_TIMEOUT_S, TaskSpec
 from .optimize.common import write_json_atomically, write_text_atomically
-from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict, record_settings
+from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict, read_document, record_settings
 from .task import QUADRICEPS
 
 __all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "economy_search", "find_extremes",
@@ -166,7 +166,12 @@ def _curves(model_json: str, code: str, config: Dict[str, float], angle_step_deg
     somewhere: past Lmax, or below the shortest length; the model cannot put such a leg in the
     task's posture, so it is not a candidate)."""
     from .leg import Leg, to_knee_angle_rad
-    variant = _core.KneeModel.parse(model_variant(model_json, quadriceps={code: config}), "<economy>")
+    try:
+        variant = _core.KneeModel.parse(model_variant(model_json, quadriceps={code: config}), "<economy>")
+    except _core.DataFileError:
+        # Outside a muscle's physical range (RF's shortest fascicle with its longest tendon gives
+        # an Lmax above 2 L0): no such leg, so not a candidate either.
+        return None
     task = variant.task
     angles = np.arange(task["knee_angle_min_deg"], task["knee_angle_max_deg"] + 1e-9, angle_step_deg)
     leg = Leg(variant)
@@ -251,7 +256,7 @@ def _case_model(case: Case, base_json: str, economy: dict) -> str:
 def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESETS["quick"], *,
                     cases: Sequence[Case] = CASES, resume: bool = False, scheduler: Optional[str] = None,
                     log=sys.stderr, after_case: Optional[Callable[[str], None]] = None,
-                    economy: Optional[dict] = None) -> dict:
+                    economy: Optional[dict] = None, worker_timeout_s: float = DEFAULT_WORKER_TIMEOUT_S) -> dict:
     """Every case in out_dir/cases/NAME (a predict run each, same seeds), then sensitivity.json and
     sensitivity.html; a case whose results.json exists is read, not redone (with ``resume``;
     without it, an out_dir holding cases is refused)."""
@@ -259,8 +264,13 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
     cases_dir = os.path.join(out_dir, "cases")
     if not resume and os.path.isdir(cases_dir) and os.listdir(cases_dir):
         raise _core.InvalidParameterError(f"sensitivity: {cases_dir} holds earlier cases; use --resume or another --out")
-    if "nominal" not in [c.name for c in cases]:
+    names = [c.name for c in cases]
+    if "nominal" not in names:
         raise _core.InvalidParameterError("sensitivity: the cases must include nominal (the reference)")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise _core.InvalidParameterError(f"sensitivity: invalid cases = {', '.join(names)}: {', '.join(repeated)} "
+                                          f"given more than once (each case is run once)")
     os.makedirs(cases_dir, exist_ok=True)
     # The settings every finished case was made with: a resume with others would mix them.
     run_doc = {**dataclasses.asdict(settings), "loads_W": list(settings.loads_W), "vo2sim_version": _core.__version__,
@@ -272,8 +282,7 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
     eco_path = os.path.join(out_dir, "economy.json")
     if economy is None:
         if resume and os.path.exists(eco_path):
-            with open(eco_path) as f:
-                economy = json.load(f)
+            economy = read_document(eco_path, "sensitivity_economy", "economy search")
         else:
             economy = {}
         if any(c.parameter == "quadriceps" for c in cases) and "most" not in economy:
@@ -285,15 +294,15 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
         d = os.path.join(cases_dir, case.name)
         done, failed = os.path.join(d, "results.json"), os.path.join(d, "failed.json")
         if os.path.exists(done) or os.path.exists(failed):
-            with open(done if os.path.exists(done) else failed) as f:
-                results[case.name] = json.load(f)
+            results[case.name] = (read_document(done, "predict_results", "case's results") if os.path.exists(done)
+                                  else read_document(failed, "sensitivity_failed_case", "failed case"))
             print(f"sensitivity: case {case.name} ({k + 1}/{len(cases)}) already done", file=log, flush=True)
         else:
             print(f"sensitivity: case {case.name} ({k + 1}/{len(cases)}): {case.description}", file=log, flush=True)
             spec = TaskSpec(model_json=_case_model(case, base_json, economy))
             try:
                 results[case.name] = predict(settings, d, resume=resume and os.path.isdir(d), scheduler=scheduler,
-                                             spec=spec, report=False, log=log)
+                                             spec=spec, report=False, log=log, worker_timeout_s=worker_timeout_s)
             except _core.IntegrationError as e:
                 if case.name == "nominal":
                     raise

@@ -63,7 +63,8 @@ def test_the_report_is_self_contained_and_its_images_load(runs, tmp_path):
 def test_bad_inputs_are_named_and_nothing_is_written(runs, tmp_path):
     base, dirs = runs
     (tmp_path / "other.json").write_text(json.dumps({"format": "something"}))
-    for args, match in (([str(tmp_path / "missing")], "cannot read"), ([str(tmp_path / "other.json")], "not a vo2sim predict")):
+    for args, match in (([str(tmp_path / "missing")], "cannot read"),
+                        ([str(tmp_path / "other.json")], "not a valid vo2sim predict results.json")):
         r = run_cli("compare-energetics", *args, "--out", str(tmp_path / "o"))
         assert r.returncode == 2 and match in r.stderr, r.stderr
         assert not (tmp_path / "o").exists()

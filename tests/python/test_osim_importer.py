@@ -129,3 +129,49 @@ def test_malformed_xml_names_the_file_and_line(tmp_path):
         osim.read_osim(p)
     with pytest.raises(osim.OsimImportError, match="cannot read"):
         osim.read_osim(tmp_path / "missing.osim")
+
+
+_MINIMAL = """<?xml version="1.0" encoding="UTF-8" ?>
+<OpenSimDocument Version="40000">
+  <Model name="minimal">
+    <gravity>{gravity}</gravity>
+    <BodySet name="bodyset"><objects>
+      <Body name="a"><mass>{mass}</mass><mass_center>0 0 0</mass_center><inertia>1 1 1 0 0 0</inertia></Body>
+    </objects></BodySet>
+    <JointSet name="jointset"><objects>
+      <CustomJoint name="cj">
+        <socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/a</socket_child_frame>
+        <coordinates><Coordinate name="q"><default_value>0</default_value><range>-1 1</range></Coordinate></coordinates>
+        <SpatialTransform>
+          <TransformAxis name="rotation1"><coordinates>q</coordinates><axis>0 0 1</axis>
+            <SimmSpline name="function"><x>{x}</x><y>0 1</y></SimmSpline></TransformAxis>
+{axes}        </SpatialTransform>
+      </CustomJoint>
+    </objects></JointSet>
+  </Model>
+</OpenSimDocument>
+"""
+
+
+def test_a_minimal_model_reads(tmp_path):
+    p = tmp_path / "minimal.osim"
+    p.write_text(_MINIMAL.format(gravity="0 -9.81 0", mass="1", x="-1 1", axes=_CONSTANT_AXES))
+    m = osim.read_osim(p)
+    assert m.bodies["a"]["mass_kg"] == 1.0 and m.gravity_m_s2 == [0.0, -9.81, 0.0]
+    assert m.joints["cj"]["transform"][0]["function"] == {"type": "simm_spline", "x": [-1.0, 1.0], "y": [0.0, 1.0]}
+
+
+@pytest.mark.parametrize("field,value,named", [
+    ("mass", "inf", "BodySet/a/mass: not a finite number"), ("mass", "nan", "BodySet/a/mass: not a finite number"),
+    ("mass", "-5", "BodySet/a/mass: -5 kg: a mass must be >= 0"),
+    ("gravity", "0 -inf 0", "Model/gravity: not a list of finite numbers"),
+    ("gravity", "0 nan 0", "Model/gravity: not a list of finite numbers"),
+    ("x", "-1 nan", "SimmSpline/x: not a list of finite numbers"),
+    ("x", "-inf 1", "SimmSpline/x: not a list of finite numbers"),
+])
+def test_non_finite_and_negative_values_are_refused_by_name(tmp_path, field, value, named):
+    p = tmp_path / "hostile.osim"
+    values = {"gravity": "0 -9.81 0", "mass": "1", "x": "-1 1", field: value}
+    p.write_text(_MINIMAL.format(axes=_CONSTANT_AXES, **values))
+    with pytest.raises(osim.OsimImportError, match=f"{p}: .*{named}".replace("/", ".")):
+        osim.read_osim(p)

@@ -16,37 +16,15 @@ from conftest import ROOT, assert_images_load_in_chromium, kill_at_generation
 from vo2sim.evaluate import TaskSpec
 from vo2sim.predict import PredictSettings, compare_results, predict, vo2_from_rates
 
-SCHEMA = json.loads((ROOT / "docs/schemas/predict_results.schema.json").read_text())
 TINY = PredictSettings(loads_W=(0.0, 23.5), trials=2, optimizer="cmaes", population_size=4, max_generations=2,
                        num_cycles=1, start="typical", sigma0=0.05)
 
 
-def validate(doc, schema, path="$"):
-    """A small JSON-schema checker (type, enum, required, properties, items, additionalProperties,
-    minimum), independent of the code that writes the file."""
-    types = schema.get("type")
-    if types is not None:
-        types = types if isinstance(types, list) else [types]
-        ok = {"object": isinstance(doc, dict), "array": isinstance(doc, list), "string": isinstance(doc, str),
-              "boolean": isinstance(doc, bool), "null": doc is None,
-              "integer": isinstance(doc, int) and not isinstance(doc, bool),
-              "number": isinstance(doc, (int, float)) and not isinstance(doc, bool)}
-        assert any(ok[t] for t in types), f"{path}: {doc!r:.80} is not {types}"
-    if "enum" in schema:
-        assert doc in schema["enum"], f"{path}: {doc!r} not in {schema['enum']}"
-    if "minimum" in schema and isinstance(doc, (int, float)) and not isinstance(doc, bool):
-        assert doc >= schema["minimum"], f"{path}: {doc} < {schema['minimum']}"
-    if isinstance(doc, dict):
-        for k in schema.get("required", []):
-            assert k in doc, f"{path}: missing {k}"
-        for k, v in doc.items():
-            if k in schema.get("properties", {}):
-                validate(v, schema["properties"][k], f"{path}.{k}")
-            elif isinstance(schema.get("additionalProperties"), dict):
-                validate(v, schema["additionalProperties"], f"{path}.{k}")
-    if isinstance(doc, list) and "items" in schema:
-        for i, v in enumerate(doc):
-            validate(v, schema["items"], f"{path}[{i}]")
+def validate(doc, schema="predict_results"):
+    """A document against its published schema (vo2sim/schemas/, checked by jsonschema):
+    DataFileError naming the key that does not fit."""
+    from vo2sim import jsonfile
+    jsonfile.validate(doc, schema, "the written document")
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +43,7 @@ def test_vo2_conversion_is_the_studys():
 def test_results_are_schema_valid_and_consistent(tiny_run):
     out, doc = tiny_run
     on_disk = json.loads((out / "results.json").read_text())
-    validate(on_disk, SCHEMA)
+    validate(on_disk)
     assert [l["load_W"] for l in on_disk["loads"]] == [0.0, 23.5]
     for l in on_disk["loads"]:
         assert len(l["trials"]) == 2 and len(l["parameters"]) == 39
@@ -97,7 +75,7 @@ def test_an_established_energetics_model_is_what_is_minimized_and_reported(tmp_p
                         num_cycles=1, start="typical", sigma0=0.05)
     doc = predict(s, str(tmp_path / "out"), spec=TaskSpec(established="bhargava2004"), report=False,
                   log=open(os.devnull, "w"))
-    validate(json.loads((tmp_path / "out" / "results.json").read_text()), SCHEMA)
+    validate(json.loads((tmp_path / "out" / "results.json").read_text()))
     l = doc["loads"][0]
     assert l["energetics_model"] == "bhargava2004" and doc["settings"]["established_energetics"] == "bhargava2004"
     task = vo2sim.KneeTask()
@@ -325,7 +303,7 @@ def test_continuation_trials_record_their_start_in_the_results(tmp_path, optimiz
     s = PredictSettings(loads_W=(23.5, 0.0, 11.0), trials=1, optimizer=optimizer, population_size=4,
                         max_generations=1, num_cycles=1, start="continuation")
     doc = predict(s, str(tmp_path), report=False, log=open(os.devnull, "w"))
-    validate(doc, SCHEMA)
+    validate(doc)
     assert [l["load_W"] for l in doc["loads"]] == list(s.loads_W)  # reported in the order given
     # The first load visited is the one where the typical set scores best.
     cost = [math.inf if c is None else c for c in doc["continuation"]["typical_set_cost"]]
@@ -378,7 +356,7 @@ def test_quadriceps_only_leaves_the_other_nine_muscles_unexcited(tmp_path):
     s = PredictSettings(loads_W=(23.5,), trials=1, optimizer="cmaes", population_size=4, max_generations=2,
                         num_cycles=1, start="typical", sigma0=0.05, quadriceps_only=True)
     doc = predict(s, str(tmp_path / "q"), report=False, log=open(os.devnull, "w"))
-    validate(json.loads((tmp_path / "q" / "results.json").read_text()), SCHEMA)
+    validate(json.loads((tmp_path / "q" / "results.json").read_text()))
     task = vo2sim.KneeTask()
     p = np.asarray(doc["loads"][0]["parameters"])
     assert p.shape == (39,)
@@ -409,6 +387,101 @@ def test_a_scheduler_without_workers_is_refused_with_the_reason():
         with pytest.raises(vo2sim.InvalidParameterError,
                            match=f"--scheduler {cluster.scheduler_address}: no worker joined within 1 s"):
             DaskEvaluator(cluster.scheduler_address, worker_timeout_s=1.0)
+
+
+def _dask(*args):
+    """A `dask scheduler` or `dask worker` process of this environment (stopped by the caller)."""
+    exe = os.path.join(os.path.dirname(sys.executable), "dask")
+    return subprocess.Popen([exe, *args], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _free_port() -> int:
+    import socket
+    with socket.socket() as sk:
+        sk.bind(("127.0.0.1", 0))
+        return sk.getsockname()[1]
+
+
+def _stop(*procs):
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+        p.wait()
+
+
+def _wait_for_generation(path, generation, proc, timeout_s=120.0):
+    import time
+    deadline = time.time() + timeout_s
+    while time.time() < deadline and proc.poll() is None:
+        try:
+            if json.loads(path.read_text())["generation"] >= generation:
+                return
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.05)
+    raise AssertionError(f"{path} did not reach generation {generation}")
+
+
+CLUSTER_ARGS = [*TINY_CLI, "--max-generations", "12", "--worker-timeout-s", "3"]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    whole = tmp_path_factory.mktemp("whole") / "run"
+    assert _cli(*CLUSTER_ARGS, "--out", str(whole), timeout=300).returncode == 0
+    return _outcome(whole / "results.json")
+
+
+@pytest.mark.parametrize("lost", ["one of two workers", "every worker", "the scheduler"])
+def test_a_cluster_that_goes_away_ends_the_run_with_a_clear_message_and_a_resumable_run(tmp_path, lost,
+                                                                                       uninterrupted):
+    """Killed mid-run: one of two workers (the run goes on, to the uninterrupted result), every
+    worker (with no worker for --worker-timeout-s the run gives up, where it waited forever
+    before) or the scheduler (a FutureCancelledError traceback before). Then exit 2 with what
+    happened and --resume, the checkpoints kept, and the resume, on a new cluster, ends as an
+    uninterrupted local run."""
+    import time
+    args = CLUSTER_ARGS
+
+    def cluster(workers):
+        port = _free_port()
+        address = f"tcp://127.0.0.1:{port}"
+        return address, _dask("scheduler", "--port", str(port), "--no-dashboard"), [
+            _dask("worker", address, "--nworkers", "1", "--nthreads", "1", "--no-nanny", "--no-dashboard")
+            for _ in range(workers)]
+
+    address, scheduler, workers = cluster(2 if lost == "one of two workers" else 1)
+    out = tmp_path / "run"
+    try:
+        run = subprocess.Popen([sys.executable, "-m", "vo2sim", *args, "--out", str(out), "--scheduler", address],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        _wait_for_generation(out / "checkpoints" / "load0_trial0.json", 2, run)
+        t0 = time.time()
+        _stop(scheduler if lost == "the scheduler" else workers[0])
+        _, err = run.communicate(timeout=120)
+        waited = time.time() - t0
+    finally:
+        _stop(scheduler, *workers)
+    if lost == "one of two workers":
+        assert run.returncode == 0, err
+        assert _outcome(out / "results.json") == uninterrupted
+        return
+    assert run.returncode == 2 and "Traceback" not in err, err
+    what = "no worker was left for 3 s (--worker-timeout-s)" if lost == "every worker" else \
+        "the scheduler went away and its work was cancelled"
+    assert err.startswith(f"vo2sim: error: predict: Dask cluster {address}: {what}"), err
+    assert "run the same command with --resume" in err and str(out / "checkpoints") in err, err
+    assert waited < 60
+    assert json.loads((out / "checkpoints" / "load0_trial0.json").read_text())["generation"] >= 2
+    assert not (out / "results.json").exists()
+    # A new cluster, the same command with --resume: the uninterrupted run's result.
+    address, scheduler, workers = cluster(1)
+    try:
+        r = _cli(*args, "--out", str(out), "--scheduler", address, "--resume", timeout=300)
+    finally:
+        _stop(scheduler, *workers)
+    assert r.returncode == 0, r.stderr
+    assert _outcome(out / "results.json") == uninterrupted
 
 
 def test_a_model_file_travels_to_the_workers_as_its_text(tmp_path):
@@ -447,8 +520,12 @@ def test_compare_reports_differences_and_fails_beyond_tolerance(tiny_run, tmp_pa
 
 
 @pytest.mark.parametrize("content,match", [
-    ("[1, 2]", "'loads': missing or empty"),
-    ('{"loads": [{"load_W": 23.5, "metabolic_rate_W": 100.0}]}', "loads[0].vo2_pulmonary_rise_L_min: missing"),
+    ("[1, 2]", "[1, 2] is not of type 'object' (not a valid vo2sim predict results.json)"),
+    ('{"loads": [{"load_W": 23.5, "metabolic_rate_W": 100.0}]}', "'format' is a required property"),
+    # Every key compare_results reads is checked (the schema), here a load's VO2 given as text.
+    (json.dumps({**json.loads((ROOT / "tests/data/predict_baseline.json").read_text()), "loads": [
+        {**json.loads((ROOT / "tests/data/predict_baseline.json").read_text())["loads"][0],
+         "vo2_pulmonary_rise_L_min": "0.5"}]}), "loads[0].vo2_pulmonary_rise_L_min: '0.5' is not of type 'number'"),
 ])
 def test_a_bad_baseline_is_refused_before_the_run(tmp_path, content, match):
     base = tmp_path / "base.json"
@@ -478,18 +555,30 @@ def test_the_committed_baseline_still_holds(tmp_path, name, args):
 
 @pytest.mark.parametrize("args,match", [
     (["--loads", "0,,x"], "--loads"),
-    (["--trials", "-2"], "--trials"),
+    (["--trials", "-2"], "invalid trials = -2: must be an integer in [1, 1000]"),
+    (["--trials", "0"], "invalid trials = 0"),
     (["--trials", "1001"], "invalid trials = 1001: must be an integer in [1, 1000]"),
     (["--population-size", "1"], "population_size"),
     (["--scheduler", "tcp://127.0.0.1:9"], "--scheduler"),
     (["--energetics", "umberger2003"], "--energetics umberger2003: unknown"),
-    (["--sigma0", "0"], "invalid sigma0 = 0.0: must be in (0, 1]"),
+    (["--sigma0", "0"], "invalid sigma0 = 0.0: must be a finite number in (0, 1]"),
     (["--sigma0", "nan"], "invalid sigma0 = nan"),
     (["--cycles", "0"], "invalid num_cycles = 0: must be an integer in [1, 1000]"),
     (["--ga-option", "crossover_fraction"], "--ga-option 'crossover_fraction': expected NAME=VALUE"),
     (["--optimizer", "ga", "--ga-option", "crossovr=scattered"], "invalid ga_options = 'crossovr': not a GA option"),
-    (["--optimizer", "ga", "--ga-option", "crossover_fraction=2"], "crossover_fraction = 2: must be in [0, 1]"),
+    (["--optimizer", "ga", "--ga-option", "crossover_fraction=2"], "crossover_fraction = 2: must be a finite number in [0, 1]"),
     (["--optimizer", "cmaes", "--ga-option", "mutation=gaussian"], "apply only to optimizer ga"),
+    # Checked before the first byte is written (the seed failed after checkpoints/settings.json).
+    (["--seed", "50000"], "invalid seed = 50000: must be an integer in [0, 42948]"),
+    (["--population-size", "100000000"], "invalid population_size = 100000000: must be an integer in [2, 10000]"),
+    (["--max-generations", "1000000"], "invalid max_generations = 1000000: must be an integer in [1, 100000]"),
+    (["--population-size", "10000", "--max-generations", "1000"], "at most 2,000,000 evaluations per trial"),
+    (["--optimizer", "ga", "--ga-option", "gaussian_scale=-1"], "invalid gaussian_scale = -1"),
+    (["--optimizer", "ga", "--ga-option", "stall_generations=-3"], "invalid stall_generations = -3"),
+    (["--optimizer", "ga", "--ga-option", "time_limit_s=-1"], "invalid time_limit_s = -1"),
+    (["--loads", "1e300"], "predict: invalid load_W = 1e+300: must be in [0, 1000] W"),
+    (["--loads", "nan"], "predict: invalid load_W = nan"),
+    (["--energy-weight", "inf"], "invalid energy_weight = inf"),
 ])
 def test_bad_input_is_a_clear_error_with_no_output(tmp_path, args, match):
     out = tmp_path / "out"
@@ -517,7 +606,7 @@ def test_a_continuation_run_simulates_the_typical_set_once_per_load(tmp_path, mo
             seen.extend((settings["load_W"], np.asarray(x, dtype=float).tobytes()) for x in P)
             return super().__call__(P, settings)
 
-    monkeypatch.setattr(pr, "make_evaluator", lambda scheduler, spec: Spy(spec))
+    monkeypatch.setattr(pr, "make_evaluator", lambda scheduler, spec, **options: Spy(spec))
     s = PredictSettings(loads_W=(0.0, 23.5), trials=1, optimizer="cmaes", population_size=4, max_generations=1,
                         start="continuation", sigma0=0.05)
     doc = pr.predict(s, str(tmp_path / "out"), report=False, log=io.StringIO())

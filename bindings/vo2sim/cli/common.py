@@ -33,15 +33,19 @@ def _jsonable(x: Any) -> Any:
 
 def check_out_dir(out: str) -> None:
     """An --out directory that exists, or whose parent does, and can be written in: checked
-    before any work, so that a bad --out leaves nothing behind."""
+    before any work, so that a bad --out leaves nothing behind. Tried with a temporary file
+    (removed at once): permissions alone do not tell for root or a read-only file system."""
     parent = os.path.dirname(os.path.abspath(out)) or "."
     if os.path.exists(out) and not os.path.isdir(out):
         raise CliError(f"--out {out}: exists and is not a directory")
     target = out if os.path.isdir(out) else parent
     if not os.path.isdir(target):
         raise CliError(f"--out {out}: directory {parent} does not exist")
-    if not os.access(target, os.W_OK | os.X_OK):
-        raise CliError(f"--out {out}: cannot write in {target}")
+    try:
+        with tempfile.TemporaryFile(dir=target):
+            pass
+    except OSError as e:
+        raise CliError(f"--out {out}: cannot write in {target}: {e.strerror or e}") from None
 
 
 def dumps(obj: Any) -> str:
@@ -50,22 +54,12 @@ def dumps(obj: Any) -> str:
 
 
 def write_atomically(path: str, data: bytes) -> None:
-    """Write a file so that it either appears whole or not at all."""
+    """Write a file so that it either appears whole or not at all (errors name `path`)."""
+    from ..optimize.common import write_bytes_atomically
     directory = os.path.dirname(os.path.abspath(path)) or "."
     if not os.path.isdir(directory):
         raise CliError(f"cannot write {path}: directory {directory} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".vo2sim-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)  # mkstemp makes 0600; give the file the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_bytes_atomically(path, data)
 
 
 def fmt(v: Any) -> str:

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import sys
 
@@ -27,14 +26,11 @@ def _task_spec(model, energetics) -> "TaskSpec":
 
 
 def _loads(text: str):
+    """Comma-separated loads in W (their range is the ergometer's, checked by PredictSettings)."""
     try:
-        loads = tuple(float(x) for x in text.split(","))
+        return tuple(float(x) for x in text.split(","))
     except ValueError:
         raise CliError(f"--loads {text!r}: expected comma-separated numbers in W, e.g. 0,11,23.5")
-    for P in loads:
-        if not (P >= 0 and P < 1e4):
-            raise CliError(f"--loads {text!r}: every load must be in [0, 1e4) W, got {P:g}")
-    return loads
 
 
 def cmd_predict(a):
@@ -55,22 +51,18 @@ def cmd_predict(a):
         overrides["quadriceps_only"] = True
     if a.ga_option:
         overrides["ga_options"] = tuple(_ga_option(t) for t in a.ga_option)
-    if a.trials is not None and a.trials < 1:
-        raise CliError(f"--trials {a.trials}: must be >= 1")
     s = dataclasses.replace(s, **overrides)
+    s.validate()
     baseline = None
     if a.compare:
-        try:
-            with open(a.compare) as f:
-                baseline = json.load(f)
-        except (OSError, json.JSONDecodeError) as e:
-            raise CliError(f"--compare {a.compare}: cannot read: {e}")
+        from .. import jsonfile
+        baseline = jsonfile.read(a.compare, "baseline")
         check_baseline(baseline, a.compare)
-    s.validate()
     out = a.out
     check_out_dir(out)
     doc = predict(s, out, resume=a.resume, scheduler=a.scheduler, spec=_task_spec(a.model, a.energetics),
-                  report=not a.no_report, log=sys.stderr if not a.quiet else open(os.devnull, "w"))
+                  report=not a.no_report, log=sys.stderr if not a.quiet else open(os.devnull, "w"),
+                  **worker_timeout(a))
     summary = [{k: l[k] for k in ("load_W", "metabolic_rate_W", "vo2_pulmonary_rise_L_min", "vo2_knee_extensors_L_min",
                                   "acceptable")} for l in doc["loads"]]
     if a.json:
@@ -90,6 +82,11 @@ def cmd_predict(a):
         print("\n".join(lines), file=sys.stderr if a.json else sys.stdout)
         if not ok:
             raise SystemExit(EXIT_BEYOND_TOLERANCE)
+
+
+def worker_timeout(a) -> dict:
+    """--worker-timeout-s as predict's keyword (absent: predict's default)."""
+    return {} if a.worker_timeout_s is None else {"worker_timeout_s": a.worker_timeout_s}
 
 
 def _ga_option(text: str):
@@ -141,6 +138,9 @@ def add_parsers(sub) -> None:
                         "default human set), umberger2010, bhargava2004, uchida2016 (established models computed "
                         "from the same muscle states), or a Tsianos 2012 coefficient set (built-in name or JSON file)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--worker-timeout-s", type=float, default=None, metavar="S",
+                   help="with --scheduler: give up when no Dask worker has joined, or none is left, for S seconds "
+                        "(default 60); the checkpoints are kept for --resume")
     p.add_argument("--resume", action="store_true", help="continue the run whose checkpoints are in --out")
     p.add_argument("--compare", default=None, metavar="BASELINE.json",
                    help="compare with a baseline results.json; exit 1 beyond the tolerances")

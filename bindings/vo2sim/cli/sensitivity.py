@@ -6,6 +6,7 @@ import os
 import sys
 
 from .common import CliError, check_out_dir, dumps
+from .predict import worker_timeout
 
 
 def _cmd(a) -> None:
@@ -21,11 +22,12 @@ def _cmd(a) -> None:
         unknown = [n for n in names if n not in known]
         if unknown:
             raise CliError(f"--cases {a.cases}: unknown case {unknown[0]!r} (known: {', '.join(known)})")
+        # Repeated names reach run_sensitivity, which refuses them (before writing anything).
         cases = tuple(known[n] for n in (["nominal"] if "nominal" not in names else []) + names)
     out = a.out
     check_out_dir(out)
     doc = run_sensitivity(out, s, cases=cases, resume=a.resume, scheduler=a.scheduler,
-                          log=sys.stderr if not a.quiet else open(os.devnull, "w"))
+                          log=sys.stderr if not a.quiet else open(os.devnull, "w"), **worker_timeout(a))
     if a.json:
         print(dumps({"sensitivity": os.path.join(out, "sensitivity.json"), "report": os.path.join(out, "sensitivity.html"),
                      "cases": [{"name": c["name"], "loads": [{k: l[k] for k in ("load_W", "vo2_knee_extensors_L_min",
@@ -60,6 +62,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--population-size", type=int, default=None)
     p.add_argument("--cycles", type=int, default=None)
     p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://127.0.0.1:8786")
+    p.add_argument("--worker-timeout-s", type=float, default=None, metavar="S",
+                   help="with --scheduler: give up when no Dask worker has joined, or none is left, for S seconds "
+                        "(default 60); the checkpoints are kept for --resume")
     p.add_argument("--resume", action="store_true", help="continue a killed run: finished cases are read, not redone")
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--json", action="store_true")

@@ -8,22 +8,33 @@ variables), initial step sigma0 = 0.25 of the range, its stopping rules (``tolfu
 ``max_generations``. A given start x0 is evaluated, exactly as given, in the first generation
 (one evaluation more than the population).
 
-pycma draws from numpy's global random generator, seeded by ``seed``: the checkpoint saves
-pycma's state and that generator's after every generation, so a resumed run continues exactly.
+pycma draws from numpy's global random generator, seeded by ``seed``; its stream is kept apart
+from the rest of the process (_PycmaRandom), so nothing else can shift it.
+
+The checkpoint holds plain numbers only (no pickle: a data file must never run code): the start,
+the costs told every generation (in the history), and the optimizer's state after the last one
+(mean, step size, covariance, evolution paths, counters, the random generator's state). A resume
+rebuilds pycma's object by replaying the generations from the seed (ask, then tell the recorded
+costs: pycma is deterministic, so this is exact, and it costs about 7 ms per generation in 39
+dimensions) and then checks that the rebuilt state equals the stored one, number for number; a
+checkpoint written by another pycma version, or edited, is refused with the file named.
 """
 from __future__ import annotations
 
-import base64
+import contextlib
 import dataclasses
 import math
 import os
-import pickle
-from typing import Callable, Optional
+from typing import Callable, List, Optional
 
 import numpy as np
 
+from ..checks import is_integer, require_number
 from .common import (Bounds, Clock, GenerationRecord, Objective, OptimizationResult, OptimizerError,
-                     append_record, evaluate, read_checkpoint, write_json_atomically)
+                     append_record, check_population_size, check_max_generations, evaluate, read_checkpoint,
+                     write_json_atomically)
+
+CHECKPOINT_KIND = "vo2sim.cmaes"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -35,71 +46,110 @@ class CMAOptions:
     time_limit_s: float = math.inf
 
     def validate(self) -> None:
-        def bad(name, value, req):
-            raise OptimizerError(f"CMA-ES: invalid {name} = {value!r}: {req}")
-        if self.population_size is not None and not (isinstance(self.population_size, int) and self.population_size >= 2):
-            bad("population_size", self.population_size, "must be an integer >= 2")
-        if not (0 < self.sigma0 <= 1):
-            bad("sigma0", self.sigma0, "must be in (0, 1] (a fraction of the range)")
-        if not (isinstance(self.max_generations, int) and self.max_generations >= 1):
-            bad("max_generations", self.max_generations, "must be an integer >= 1")
+        if self.population_size is not None:
+            check_population_size("CMA-ES", self.population_size, self.max_generations)
+        check_max_generations("CMA-ES", self.max_generations)
+        for name, lo, hi, lo_open, finite, why in (
+                ("sigma0", 0, 1, True, True, "a fraction of the range"),
+                ("function_tolerance", 0, math.inf, False, True, "pycma's tolfun"),
+                ("time_limit_s", 0, math.inf, True, False, "s")):
+            require_number("CMA-ES", name, getattr(self, name), lo, hi, lo_open=lo_open, finite=finite, why=why,
+                           error=OptimizerError)
+
+
+class _PycmaRandom:
+    """pycma's draws from numpy's global generator, kept in a stream of their own: ``active()``
+    swaps the stream in around every call into pycma and the caller's state back after it."""
+
+    def __init__(self):
+        self.state = None
+
+    @contextlib.contextmanager
+    def active(self):
+        outer = np.random.get_state()
+        if self.state is not None:
+            np.random.set_state(self.state)
+        try:
+            yield
+        finally:
+            self.state = np.random.get_state()
+            np.random.set_state(outer)
+
+
+def _told(costs: np.ndarray) -> list:
+    """What pycma is told for a generation's costs: it needs finite values, so failed points
+    rank behind every finite one."""
+    finite = costs[np.isfinite(costs)]
+    worst = (finite.max() + abs(finite.max()) + 1.0) if finite.size else 1e300
+    return list(np.where(np.isfinite(costs), costs, worst))
+
+
+def _state(es, rng: _PycmaRandom) -> dict:
+    """The optimizer's state as plain numbers (checked against the rebuilt one on a resume)."""
+    name, keys, pos, has_gauss, cached = rng.state
+    return {"mean": np.asarray(es.mean, dtype=float).tolist(), "sigma": float(es.sigma),
+            "covariance": np.asarray(es.sm.C, dtype=float).tolist(),
+            "path_covariance": np.asarray(es.pc, dtype=float).tolist(),
+            "path_sigma": np.asarray(es.adapt_sigma.ps, dtype=float).tolist(),
+            "iterations": int(es.countiter), "evaluations": int(es.countevals),
+            "random_state": {"name": name, "keys": keys.tolist(), "position": int(pos), "has_gauss": int(has_gauss),
+                             "cached_gaussian": float(cached)}}
 
 
 class CMAES:
     def __init__(self, bounds: Bounds, options: CMAOptions = CMAOptions(), seed: int = 0):
         options.validate()
         self.bounds, self.options = bounds, options
-        if not (isinstance(seed, (int, np.integer)) and seed >= 0):
-            raise OptimizerError(f"CMA-ES: invalid seed = {seed!r}: must be an integer >= 0")
+        if not (is_integer(seed) and 0 <= seed < 2 ** 32 - 1):
+            raise OptimizerError(f"CMA-ES: invalid seed = {seed!r}: must be an integer in [0, 2**32 - 1)")
         self.seed = int(seed)
 
-    def run(self, objective: Objective, x0: Optional[np.ndarray] = None, checkpoint: Optional[str] = None,
-            resume: bool = False, progress: Optional[Callable[[GenerationRecord], None]] = None) -> OptimizationResult:
+    def _new(self, z0: np.ndarray, inject: bool):
+        """A fresh pycma object and its random stream (seed + 1: pycma reads 0 as "no seed")."""
         import cma
-        b, o = self.bounds, self.options
-        to_x = lambda Z: b.lower + np.clip(np.asarray(Z), 0.0, 1.0) * b.width  # noqa: E731
-        if resume and checkpoint and os.path.exists(checkpoint):
-            doc = read_checkpoint(checkpoint, "vo2sim.cmaes")
-            if doc["seed"] != self.seed or doc["options"] != _options_json(o):
-                raise OptimizerError(f"checkpoint {checkpoint}: written with other settings or seed; delete it or use them")
-            es = pickle.loads(base64.b64decode(doc["es"]))
-            np.random.set_state(_rng_from_json(doc["numpy_rng"]))
-            history = [GenerationRecord.from_json(h) for h in doc["history"]]
-            best = (math.inf if doc["best"]["cost"] is None else doc["best"]["cost"], np.asarray(doc["best"]["x"]),
-                    {k: math.nan if v is None else v for k, v in doc["best"]["extras"].items()})
-            generation, evaluations, clock = doc["generation"], doc["evaluations"], Clock(doc["wall_time_s"])
-            start = None  # evaluated in the first generation, before the checkpoint
-        else:
-            z0 = 0.5 * np.ones(b.dim) if x0 is None else (np.clip(np.asarray(x0, float), b.lower, b.upper) - b.lower) / b.width
-            opts = {"bounds": [0.0, 1.0], "seed": self.seed + 1, "verbose": -9, "tolfun": o.function_tolerance,
-                    "maxiter": o.max_generations}
-            if o.population_size is not None:
-                opts["popsize"] = o.population_size
+        o = self.options
+        opts = {"bounds": [0.0, 1.0], "seed": self.seed + 1, "verbose": -9, "tolfun": o.function_tolerance,
+                "maxiter": o.max_generations}
+        if o.population_size is not None:
+            opts["popsize"] = o.population_size
+        rng = _PycmaRandom()
+        with rng.active():
             es = cma.CMAEvolutionStrategy(list(z0), o.sigma0, opts)
-            if x0 is not None:
+            if inject:
                 # The start joins the first generation (pycma's inject), and is also evaluated
                 # as given, beside it: near the bounds pycma's BoundTransform does not map the
                 # injected point back exactly (the typical set's 0.0012 amplitude came out
                 # 0.013), and a run must never return worse than where it began.
                 es.inject([list(z0)], force=True)
+        return es, rng
+
+    def run(self, objective: Objective, x0: Optional[np.ndarray] = None, checkpoint: Optional[str] = None,
+            resume: bool = False, progress: Optional[Callable[[GenerationRecord], None]] = None) -> OptimizationResult:
+        b, o = self.bounds, self.options
+        to_x = lambda Z: b.lower + np.clip(np.asarray(Z), 0.0, 1.0) * b.width  # noqa: E731
+        if resume and checkpoint and os.path.exists(checkpoint):
+            es, rng, history, best, generation, evaluations, clock, z0, injected = self._resume(checkpoint)
+            start = None  # evaluated in the first generation, before the checkpoint
+        else:
+            injected = x0 is not None
+            z0 = 0.5 * np.ones(b.dim) if x0 is None else (np.clip(np.asarray(x0, float), b.lower, b.upper) - b.lower) / b.width
+            es, rng = self._new(z0, injected)
             history, best, generation, evaluations, clock = [], (math.inf, None, {}), 0, 0, Clock()
             start = None if x0 is None else np.clip(np.asarray(x0, float), b.lower, b.upper)[None, :]
         stop = ""
         while True:
-            stop = self._stop(es, generation, clock)
+            stop = self._stop(es, rng, generation, clock)
             if stop:
                 break
-            Z = np.array(es.ask())
+            with rng.active():
+                Z = np.array(es.ask())
             X = to_x(Z)
             extra = 0
             if generation == 0 and start is not None:
                 X, extra = np.vstack([start, X]), 1  # the exact start, first; pycma is not told of it
             costs, extras = evaluate(objective, X)
-            # pycma needs finite values: failed points rank behind every finite one.
-            told = costs[extra:]
-            finite = told[np.isfinite(told)]
-            worst = (finite.max() + abs(finite.max()) + 1.0) if finite.size else 1e300
-            es.tell(list(Z), list(np.where(np.isfinite(told), told, worst)))
+            with rng.active():
+                es.tell(list(Z), _told(costs[extra:]))
             generation += 1
             evaluations += len(X)
             i = int(np.argmin(costs))
@@ -109,8 +159,8 @@ class CMAES:
             append_record(history, rec)
             if checkpoint:
                 write_json_atomically(checkpoint, {
-                    "kind": "vo2sim.cmaes", "seed": self.seed, "options": _options_json(o),
-                    "es": base64.b64encode(pickle.dumps(es)).decode(), "numpy_rng": _rng_to_json(np.random.get_state()),
+                    "kind": CHECKPOINT_KIND, "seed": self.seed, "options": _options_json(o),
+                    "start": {"z": z0.tolist(), "injected": injected}, "state": _state(es, rng),
                     "best": {"cost": best[0] if math.isfinite(best[0]) else None,
                              "x": None if best[1] is None else best[1].tolist(),
                              "extras": {k: v if math.isfinite(v) else None for k, v in best[2].items()}},
@@ -122,24 +172,50 @@ class CMAES:
             raise OptimizerError("CMA-ES: stopped before evaluating any point: " + stop)
         return OptimizationResult(best[1], best[0], best[2], generation, evaluations, clock.elapsed(), stop, history)
 
-    def _stop(self, es, generation: int, clock: Clock) -> str:
+    def _resume(self, path: str):
+        """Rebuild the run from its checkpoint (see the module docstring)."""
+        doc = read_checkpoint(path, CHECKPOINT_KIND)
+        if doc["seed"] != self.seed or doc["options"] != _options_json(self.options):
+            raise OptimizerError(f"checkpoint {path}: written with other settings or seed; delete it or use them")
+        z0, injected = np.asarray(doc["start"]["z"], dtype=float), doc["start"]["injected"]
+        history = [GenerationRecord.from_json(h) for h in doc["history"]]
+        if z0.shape != (self.bounds.dim,) or len(history) != doc["generation"] or doc["generation"] < 1:
+            raise OptimizerError(f"checkpoint {path}: inconsistent: {len(history)} generations recorded of "
+                                 f"{doc['generation']}, a start of {z0.size} values for {self.bounds.dim} variables")
+        es, rng = self._new(z0, injected)
+        for g, rec in enumerate(history):
+            with rng.active():
+                es.stop()  # as the run did before every generation (it may update pycma's records)
+                Z = np.array(es.ask())
+            extra = 1 if g == 0 and injected else 0
+            n = len(Z) + extra
+            if rec.costs.shape != (n,) or (rec.population.size and rec.population.shape != (n, self.bounds.dim)) \
+                    or any(v.shape != (n,) for v in rec.extras.values()):
+                raise OptimizerError(f"checkpoint {path}: history[{g}] holds {rec.costs.size} costs and a population "
+                                     f"of {rec.population.shape}, not the {n} of a generation of {self.bounds.dim} "
+                                     f"variables")
+            with rng.active():
+                es.tell(list(Z), _told(rec.costs[extra:]))
+        if _state(es, rng) != doc["state"]:
+            raise OptimizerError(f"checkpoint {path}: replaying its {len(history)} generations does not give the "
+                                 f"state it records (written by another pycma version, or edited); delete it or "
+                                 f"rerun without --resume")
+        b = doc["best"]
+        best = (math.inf if b["cost"] is None else b["cost"], np.asarray(b["x"], dtype=float),
+                {k: math.nan if v is None else v for k, v in b["extras"].items()})
+        return (es, rng, history, best, doc["generation"], doc["evaluations"], Clock(doc["wall_time_s"]), z0,
+                injected)
+
+    def _stop(self, es, rng: _PycmaRandom, generation: int, clock: Clock) -> str:
         o = self.options
         if generation >= o.max_generations:
             return f"max_generations ({o.max_generations})"
         if clock.elapsed() >= o.time_limit_s:
             return f"time_limit_s ({o.time_limit_s})"
-        s = es.stop()
+        with rng.active():
+            s = es.stop()
         return ", ".join(f"{k} ({v})" for k, v in s.items()) if s else ""
 
 
 def _options_json(o: CMAOptions) -> dict:
     return {k: (repr(v) if isinstance(v, float) and not math.isfinite(v) else v) for k, v in dataclasses.asdict(o).items()}
-
-
-def _rng_to_json(state) -> list:
-    name, keys, pos, has_gauss, cached = state
-    return [name, keys.tolist(), int(pos), int(has_gauss), float(cached)]
-
-
-def _rng_from_json(d) -> tuple:
-    return (d[0], np.asarray(d[1], dtype=np.uint32), d[2], d[3], d[4])

@@ -11,6 +11,8 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..checks import is_integer
+
 #: A batch objective: X (n, d) -> (costs (n,), extras {name: (n,) array}). Costs may be inf for
 #: failed evaluations; extras (e.g. movement error and energy) are kept for the reports.
 Objective = Callable[[np.ndarray], Tuple[np.ndarray, Dict[str, np.ndarray]]]
@@ -18,6 +20,33 @@ Objective = Callable[[np.ndarray], Tuple[np.ndarray, Dict[str, np.ndarray]]]
 
 class OptimizerError(ValueError):
     """Invalid optimizer settings or checkpoint; the message names the setting or file."""
+
+
+#: Upper bounds of a trial's size, checked before anything runs. A generation's population is
+#: simulated at once and kept in memory (10,000 sets are 3 MB); the evaluations of one trial,
+#: population x generations, are at most MAX_EVALUATIONS (100 times the study's 200 x 100, about
+#: 3.4 days at 0.147 s per simulation on 2 cores), which also bounds its checkpoint: the history
+#: grows by about 100 bytes per evaluation, so it stays within jsonfile.MAX_BYTES (200 MB).
+MAX_POPULATION_SIZE = 10_000
+MAX_GENERATIONS = 100_000
+MAX_EVALUATIONS = 2_000_000
+
+
+def check_population_size(who: str, n, generations=None) -> None:
+    """Raise OptimizerError unless `n` is an integer in [2, MAX_POPULATION_SIZE] (and, given
+    the generations, n x generations <= MAX_EVALUATIONS)."""
+    if not (is_integer(n) and 2 <= n <= MAX_POPULATION_SIZE):
+        raise OptimizerError(f"{who}: invalid population_size = {n!r}: must be an integer in "
+                             f"[2, {MAX_POPULATION_SIZE}]")
+    if is_integer(generations) and n * generations > MAX_EVALUATIONS:
+        raise OptimizerError(f"{who}: invalid population_size x max_generations = {n} x {generations}: at most "
+                             f"{MAX_EVALUATIONS:,} evaluations per trial (about 3.4 days on 2 cores)")
+
+
+def check_max_generations(who: str, g) -> None:
+    """Raise OptimizerError unless `g` is an integer in [1, MAX_GENERATIONS]."""
+    if not (is_integer(g) and 1 <= g <= MAX_GENERATIONS):
+        raise OptimizerError(f"{who}: invalid max_generations = {g!r}: must be an integer in [1, {MAX_GENERATIONS}]")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,19 +158,34 @@ def write_json_atomically(path: str, doc: Any) -> None:
 
 def write_text_atomically(path: str, text: str) -> None:
     """Write a text file so that it either appears whole or not at all."""
+    write_bytes_atomically(path, text.encode("utf-8"))
+
+
+def write_bytes_atomically(path: str, data: bytes) -> None:
+    """Write a file so that it either appears whole or not at all: into a temporary file beside
+    it, synced, then renamed over it. A failure (no permission, a full disk) is an OSError that
+    names `path`, never the temporary file, and leaves nothing behind."""
     directory = os.path.dirname(os.path.abspath(path)) or "."
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".vo2sim-", suffix=".tmp")
+    tmp = None
     try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".vo2sim-", suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
         os.replace(tmp, path)
+    except OSError as e:
+        _discard(tmp)
+        raise OSError(e.errno, f"cannot write {path}: {e.strerror or e}") from None
     except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        _discard(tmp)
         raise
+
+
+def _discard(tmp: Optional[str]) -> None:
+    if tmp is not None and os.path.exists(tmp):
+        os.unlink(tmp)
 
 
 def _umask() -> int:
@@ -151,13 +195,14 @@ def _umask() -> int:
 
 
 def read_checkpoint(path: str, kind: str) -> dict:
-    try:
-        with open(path) as f:
-            doc = json.load(f)
-    except (OSError, json.JSONDecodeError) as e:
-        raise OptimizerError(f"checkpoint {path}: cannot read: {e}")
-    if doc.get("kind") != kind:
-        raise OptimizerError(f"checkpoint {path}: is a {doc.get('kind')!r} checkpoint, not {kind!r}")
+    """An optimizer checkpoint, read within jsonfile's limits and validated against its schema
+    (vo2sim/schemas/checkpoint_<optimizer>.schema.json); DataFileError names the file and key."""
+    from .. import jsonfile
+    doc = jsonfile.read(path, "checkpoint")
+    if not isinstance(doc, dict) or doc.get("kind") != kind:
+        found = doc.get("kind") if isinstance(doc, dict) else type(doc).__name__
+        jsonfile.fail(path, "kind", f"is a {found!r} checkpoint, not {kind!r} (delete it or use its optimizer)")
+    jsonfile.validate(doc, "checkpoint_" + kind.split(".")[-1], path)
     return doc
 
 

@@ -37,8 +37,10 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
-from .common import (Bounds, Clock, GenerationRecord, Objective, OptimizationResult, OptimizerError,
-                     append_record, evaluate, read_checkpoint, write_json_atomically)
+from ..checks import is_integer, require_number
+from .common import (MAX_GENERATIONS, Bounds, Clock, GenerationRecord, Objective, OptimizationResult, OptimizerError,
+                     append_record, check_max_generations, check_population_size, evaluate, read_checkpoint,
+                     write_json_atomically)
 
 CROSSOVERS = ("scattered", "intermediate")
 MUTATIONS = ("adaptfeasible", "gaussian")
@@ -74,24 +76,27 @@ class GAOptions:
     def validate(self) -> None:
         def bad(name, value, req):
             raise OptimizerError(f"genetic algorithm: invalid {name} = {value!r}: {req}")
-        if not (isinstance(self.population_size, int) and self.population_size >= 2):
-            bad("population_size", self.population_size, "must be an integer >= 2")
-        if not (isinstance(self.elite_count, int) and 0 <= self.elite_count < self.population_size):
+
+        def number(name, lo, hi, lo_open=False, hi_open=False, why="", finite=True):
+            require_number("genetic algorithm", name, getattr(self, name), lo, hi, lo_open=lo_open, hi_open=hi_open,
+                           why=why, finite=finite, error=OptimizerError)
+        check_max_generations("genetic algorithm", self.max_generations)
+        check_population_size("genetic algorithm", self.population_size, self.max_generations)
+        if not (is_integer(self.elite_count) and 0 <= self.elite_count < self.population_size):
             bad("elite_count", self.elite_count, "must be an integer in [0, population_size)")
-        if not (0 <= self.crossover_fraction <= 1):
-            bad("crossover_fraction", self.crossover_fraction, "must be in [0, 1]")
+        number("crossover_fraction", 0, 1)
         if self.crossover not in CROSSOVERS:
             bad("crossover", self.crossover, f"must be one of {', '.join(CROSSOVERS)}")
         if self.mutation not in MUTATIONS:
             bad("mutation", self.mutation, f"must be one of {', '.join(MUTATIONS)}")
-        if not (isinstance(self.max_generations, int) and self.max_generations >= 1):
-            bad("max_generations", self.max_generations, "must be an integer >= 1")
-        if not (isinstance(self.stall_generations, int) and self.stall_generations >= 1):
-            bad("stall_generations", self.stall_generations, "must be an integer >= 1")
-        if not (self.function_tolerance >= 0):
-            bad("function_tolerance", self.function_tolerance, "must be >= 0")
-        if not (0 < self.intermediate_ratio <= 1):
-            bad("intermediate_ratio", self.intermediate_ratio, "must be in (0, 1] (children stay within bounds)")
+        if not (is_integer(self.stall_generations) and 1 <= self.stall_generations <= MAX_GENERATIONS):
+            bad("stall_generations", self.stall_generations, f"must be an integer in [1, {MAX_GENERATIONS}]")
+        number("function_tolerance", 0, math.inf)
+        number("intermediate_ratio", 0, 1, lo_open=True, why="children stay within bounds")
+        number("gaussian_scale", 0, math.inf, lo_open=True, why="a fraction of each range")
+        number("gaussian_shrink", 0, 1, why="the step shrinks to 1 - shrink of its start, never below 0")
+        number("fitness_limit", -math.inf, math.inf, finite=False)
+        number("time_limit_s", 0, math.inf, lo_open=True, finite=False)
 
 
 def rank_scaling(costs: np.ndarray, total: float) -> np.ndarray:
@@ -116,7 +121,7 @@ class GeneticAlgorithm:
     def __init__(self, bounds: Bounds, options: GAOptions = GAOptions(), seed: int = 0):
         self.bounds = bounds
         self.options = options.resolved(bounds.dim)
-        if not (isinstance(seed, (int, np.integer)) and seed >= 0):
+        if not (is_integer(seed) and seed >= 0):
             raise OptimizerError(f"genetic algorithm: invalid seed = {seed!r}: must be an integer >= 0")
         self.seed = int(seed)
 
@@ -242,6 +247,12 @@ class GeneticAlgorithm:
         rng.bit_generator.state = doc["rng"]
         history = [GenerationRecord.from_json(h) for h in doc["history"]]
         last = history[-1]
+        shape = (self.options.population_size, self.bounds.dim)
+        if (last.population.shape != shape or last.costs.shape != shape[:1]
+                or len(doc["best"]) != doc["generation"] + 1 or any(v.shape != shape[:1] for v in last.extras.values())):
+            raise OptimizerError(f"checkpoint {path}: inconsistent: its last generation holds a population of "
+                                 f"{last.population.shape} with {last.costs.size} costs, {len(doc['best'])} best costs "
+                                 f"for {doc['generation']} generations; a {shape} population was expected")
         return _State(rng=rng, X=last.population, costs=last.costs, extras=last.extras, generation=doc["generation"],
                       evaluations=doc["evaluations"], step=doc["step"],
                       best=[np.inf if v is None else v for v in doc["best"]], history=history,
