@@ -25,7 +25,7 @@ import contextlib
 import dataclasses
 import math
 import os
-from typing import Callable, List, Optional
+from typing import Callable, Optional
 
 import numpy as np
 
