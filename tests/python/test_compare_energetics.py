@@ -49,7 +49,10 @@ def test_each_run_priced_by_its_own_model_reproduces_its_prediction(runs):
         for m in d["total_W"]:
             assert d["heat_W"][m] + d["work_W"][m] == pytest.approx(l["priced_by"][m]["total_W"], rel=1e-12)
     paths = write_comparison_report(doc, str(base / "report"))
-    assert json.loads(open(paths[0]).read())["format"] == "vo2sim.energetics_comparison"
+    from vo2sim import jsonfile
+    written = json.loads(open(paths[0]).read())
+    assert written["format"] == "vo2sim.energetics_comparison"
+    jsonfile.validate(written, "energetics_comparison", paths[0])  # its published schema
 
 
 def test_the_report_is_self_contained_and_its_images_load(runs, tmp_path):

@@ -121,6 +121,9 @@ def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path, optimize
     assert not (cut / "results.json").exists(), "the run finished before it could be killed"
     generation = json.loads(ck.read_text())["generation"]
     assert 2 <= generation < 6
+    # The checkpoint left by the kill is plain data of its published schema (no pickle).
+    validate(json.loads(ck.read_text()), f"checkpoint_{optimizer}")
+    validate(json.loads((cut / "checkpoints" / "settings.json").read_text()), "run_settings")
     # Without --resume the directory is refused; with it the run continues.
     r = _cli(*args, "--out", str(cut))
     assert r.returncode == 2 and "--resume" in r.stderr

@@ -37,6 +37,11 @@ def test_the_report_and_json_of_a_run(tmp_path):
     up = Case("knee_angle_max_160", "knee_angle_max_deg", 160.0, "upper limit 170 -> 160 deg")
     run_sensitivity(str(tmp_path), TINY, cases=(NOMINAL, up), log=QUIET)
     doc = json.loads((tmp_path / "sensitivity.json").read_text())
+    from vo2sim import jsonfile
+    jsonfile.validate(doc, "sensitivity", "sensitivity.json")  # its published schema
+    for rel, schema in (("economy.json", "sensitivity_economy"), ("run_settings.json", "run_settings"),
+                        ("cases/nominal/results.json", "predict_results")):
+        jsonfile.validate(json.loads((tmp_path / rel).read_text()), schema, rel)
     model = json.loads(_core.builtin_data_file("knee/tsianos2016_knee.json"))
     assert doc["nominal_values"]["knee_angle_max_deg"] == model["task"]["knee_angle_max_deg"]["value"]
     assert doc["nominal_values"]["hip_flexion_deg"] == model["posture"]["hip_flexion_deg"]["value"]
