@@ -33,7 +33,9 @@ from .evaluate import DEFAULT_WORKER_TIMEOUT_S, ClusterLostError, TaskSpec, make
 from .optimize import CMAES, Bounds, CMAOptions, GAOptions, GeneticAlgorithm, GenerationRecord, OptimizerError
 from . import jsonfile
 from .checks import is_number, require_integer, require_number
-from .optimize.common import check_max_generations, check_population_size, write_json_atomically
+from .optimize.cmaes import default_population as cmaes_default_population
+from .optimize.common import MAX_RUN_EVALUATIONS, check_max_generations, check_population_size, write_json_atomically
+from .optimize.ga import default_population as ga_default_population
 from .task import DEFAULT_SETTINGS, QUADRICEPS
 
 __all__ = ["PredictSettings", "PRESETS", "predict", "run_trial", "choose_start", "continuation_order",
@@ -103,17 +105,24 @@ class PredictSettings:
         if self.cost not in ("constrained", "weighted"):
             bad("cost", self.cost, "must be constrained or weighted")
         require_number("predict", "energy_weight", self.energy_weight, 0)
+        if not isinstance(self.quadriceps_only, bool):
+            bad("quadriceps_only", self.quadriceps_only, "must be True or False")
         check_max_generations("predict", self.max_generations)
-        if self.population_size is not None:
-            check_population_size("predict", self.population_size, self.max_generations)
+        population = self.population_size
+        if population is None:  # the optimizer's default for the study's 39 (or 12) parameters
+            default = ga_default_population if self.optimizer == "ga" else cmaes_default_population
+            population = default(12 if self.quadriceps_only else 39)
+        check_population_size("predict", population, self.max_generations)
+        total = len(self.loads_W) * self.trials * population * self.max_generations
+        if total > MAX_RUN_EVALUATIONS:
+            bad("loads x trials x population x max_generations", total,
+                f"at most {MAX_RUN_EVALUATIONS:,} evaluations in a run (100 times the paper preset's)")
         if self.start not in STARTS:
             bad("start", self.start, f"must be one of {', '.join(STARTS)}")
         require_integer("predict", "seed", self.seed, 0, MAX_SEED,
                         "a trial's seed, seed x 100000 + load x 1000 + trial, must stay below 2**32 - 1, "
                         "the optimizers' limit")
         require_number("predict", "sigma0", self.sigma0, 0, 1, lo_open=True, why="a fraction of each parameter's range")
-        if not isinstance(self.quadriceps_only, bool):
-            bad("quadriceps_only", self.quadriceps_only, "must be True or False")
         if self.ga_options:
             names = dict(self.ga_options)
             if self.optimizer != "ga":

@@ -351,7 +351,9 @@ def test_a_broken_sensitivity_file_is_refused_with_its_name(sensitivity_run, tmp
     (["model", "inverse", "--samples", "100000000"], "invalid samples_per_cycle = 100000000"),
     (["model", "inverse", "--load-W", "1e300"], "invalid load_W = 1e+300: must be in [0, 1000] W"),
     (["model", "inverse", "--period-s", "1e6"], "invalid period_s = 1000000.0: must be in [0.2, 10] s"),
-    (["model", "geometry", "--knee-angle-deg", "0:1e12:1e-3"], "--knee-angle-deg"),
+    (["model", "geometry", "--knee-angle-deg", "0:1e12:1e-3"], "more than 100000 angles"),
+    (["model", "geometry", "--knee-angle-deg", "60:180:5e-324"], "more than 100000 angles"),  # an infinite count
+    (["model", "geometry", "--knee-angle-deg", "nan:180:5"], "finite"),
     (["simulate", "--zero", "--load-W", "1e300"], "invalid load_W = 1e+300"),
     (["predict", "--seed", "50000", "--out", "OUT"], "invalid seed = 50000"),
     (["predict", "--population-size", "100000000", "--out", "OUT"], "invalid population_size = 100000000"),

@@ -576,6 +576,11 @@ def test_the_committed_baseline_still_holds(tmp_path, name, args):
     (["--population-size", "100000000"], "invalid population_size = 100000000: must be an integer in [2, 10000]"),
     (["--max-generations", "1000000"], "invalid max_generations = 1000000: must be an integer in [1, 100000]"),
     (["--population-size", "10000", "--max-generations", "1000"], "at most 2,000,000 evaluations per trial"),
+    # The GA's default population (200) counts too; and a whole run is bounded.
+    (["--preset", "paper", "--trials", "1", "--max-generations", "20000"],
+     "200 x 20000: at most 2,000,000 evaluations per trial"),
+    (["--loads", "1,2,3", "--trials", "1000", "--max-generations", "100000"],
+     "at most 100,000,000 evaluations in a run"),
     (["--optimizer", "ga", "--ga-option", "gaussian_scale=-1"], "invalid gaussian_scale = -1"),
     (["--optimizer", "ga", "--ga-option", "stall_generations=-3"], "invalid stall_generations = -3"),
     (["--optimizer", "ga", "--ga-option", "time_limit_s=-1"], "invalid time_limit_s = -1"),
@@ -585,7 +590,7 @@ def test_the_committed_baseline_still_holds(tmp_path, name, args):
 ])
 def test_bad_input_is_a_clear_error_with_no_output(tmp_path, args, match):
     out = tmp_path / "out"
-    r = _cli("predict", "--out", str(out), "--loads", "23.5", "--max-generations", "1", *args)
+    r = _cli("predict", "--out", str(out), "--loads", "23.5", "--max-generations", "1", *args, timeout=120)
     assert r.returncode == 2 and "vo2sim: error:" in r.stderr and match in r.stderr, r.stderr
     assert not out.exists() or not any(out.rglob("*.json"))
 

@@ -19,11 +19,12 @@ def _range_arg(text: str) -> List[float]:
         raise CliError(f"--knee-angle-deg {text!r}: expected START:STOP:STEP or one number")
     if len(parts) == 1:
         return parts
-    if len(parts) != 3 or not parts[2] > 0 or parts[1] < parts[0]:
-        raise CliError(f"--knee-angle-deg {text!r}: expected START:STOP:STEP with STEP > 0 and STOP >= START")
-    n = int(math.floor((parts[1] - parts[0]) / parts[2] + 1e-9)) + 1
-    if n > 100000:
+    if len(parts) != 3 or not all(math.isfinite(x) for x in parts) or not parts[2] > 0 or parts[1] < parts[0]:
+        raise CliError(f"--knee-angle-deg {text!r}: expected START:STOP:STEP, finite, with STEP > 0 and STOP >= START")
+    count = (parts[1] - parts[0]) / parts[2]
+    if not count < 100000:  # also an infinite count (a step of 5e-324)
         raise CliError(f"--knee-angle-deg {text!r}: more than 100000 angles")
+    n = int(math.floor(count + 1e-9)) + 1
     return [parts[0] + k * parts[2] for k in range(n)]
 
 

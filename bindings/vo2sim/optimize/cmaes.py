@@ -57,6 +57,11 @@ class CMAOptions:
                            error=OptimizerError)
 
 
+def default_population(dim: int) -> int:
+    """pycma's population for `dim` variables, 4 + floor(3 ln dim) (14 for 39)."""
+    return 4 + int(math.floor(3 * math.log(dim)))
+
+
 class _PycmaRandom:
     """pycma's draws from numpy's global generator, kept in a stream of their own: ``active()``
     swaps the stream in around every call into pycma and the caller's state back after it."""

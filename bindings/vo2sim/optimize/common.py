@@ -30,6 +30,9 @@ class OptimizerError(ValueError):
 MAX_POPULATION_SIZE = 10_000
 MAX_GENERATIONS = 100_000
 MAX_EVALUATIONS = 2_000_000
+#: A whole run's evaluations (loads x trials x population x generations): 100 times the paper
+#: preset's 1e6, about 170 days on 2 cores (4 on a cluster of 100).
+MAX_RUN_EVALUATIONS = 100_000_000
 
 
 def check_population_size(who: str, n, generations=None) -> None:
@@ -177,7 +180,9 @@ def write_bytes_atomically(path: str, data: bytes) -> None:
         os.replace(tmp, path)
     except OSError as e:
         _discard(tmp)
-        raise OSError(e.errno, f"cannot write {path}: {e.strerror or e}") from None
+        error = OSError(f"cannot write {path}: {e.strerror or e}")
+        error.errno = e.errno
+        raise error from None
     except BaseException:
         _discard(tmp)
         raise

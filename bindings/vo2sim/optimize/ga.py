@@ -66,7 +66,7 @@ class GAOptions:
     time_limit_s: float = math.inf
 
     def resolved(self, dim: int) -> "GAOptions":
-        n = self.population_size if self.population_size is not None else (200 if dim > 5 else 50)
+        n = self.population_size if self.population_size is not None else default_population(dim)
         e = self.elite_count if self.elite_count is not None else int(math.ceil(0.05 * n))
         g = self.max_generations if self.max_generations is not None else 100 * dim
         o = dataclasses.replace(self, population_size=n, elite_count=e, max_generations=g)
@@ -97,6 +97,11 @@ class GAOptions:
         number("gaussian_shrink", 0, 1, why="the step shrinks to 1 - shrink of its start, never below 0")
         number("fitness_limit", -math.inf, math.inf, finite=False)
         number("time_limit_s", 0, math.inf, lo_open=True, finite=False)
+
+
+def default_population(dim: int) -> int:
+    """MATLAB ga's population for `dim` variables: 200 above 5, else 50."""
+    return 200 if dim > 5 else 50
 
 
 def rank_scaling(costs: np.ndarray, total: float) -> np.ndarray:
