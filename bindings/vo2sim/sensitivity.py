@@ -42,7 +42,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _core
-from .evaluate import DEFAULT_WORKER_TIMEOUT_S, TaskSpec
+from .evaluate import DEFAULT_WORKER_TIMEOUT_S, TaskSpec, make_evaluator
 from .optimize.common import write_json_atomically, write_text_atomically
 from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict, read_document, record_settings
 from .task import QUADRICEPS
@@ -271,6 +271,8 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
     if repeated:
         raise _core.InvalidParameterError(f"sensitivity: invalid cases = {', '.join(names)}: {', '.join(repeated)} "
                                           f"given more than once (each case is run once)")
+    if scheduler:  # reachable, with a worker, before anything is written (each case connects again)
+        make_evaluator(scheduler, TaskSpec(), worker_timeout_s=worker_timeout_s).close()
     os.makedirs(cases_dir, exist_ok=True)
     # The settings every finished case was made with: a resume with others would mix them.
     run_doc = {**dataclasses.asdict(settings), "loads_W": list(settings.loads_W), "vo2sim_version": _core.__version__,

@@ -361,6 +361,7 @@ def test_a_broken_sensitivity_file_is_refused_with_its_name(sensitivity_run, tmp
     (["predict", "--worker-timeout-s", "-1", "--scheduler", "tcp://127.0.0.1:9", "--out", "OUT"],
      "invalid worker_timeout_s = -1.0"),
     (["sensitivity", "--cases", "nominal,nominal", "--out", "OUT"], "nominal given more than once"),
+    (["sensitivity", "--scheduler", "tcp://127.0.0.1:9", "--out", "OUT"], "--scheduler tcp://127.0.0.1:9: cannot reach"),
     (["sensitivity", "--trials", "0", "--out", "OUT"], "invalid trials = 0"),
 ])
 def test_an_impossible_number_on_the_command_line_is_refused_before_anything_is_written(tmp_path, args, named):
@@ -568,8 +569,9 @@ def test_a_boolean_cycle_count_is_refused():
 
 
 @ENGINE
-@pytest.mark.parametrize("args,named", [(["--repeats", "0"], "invalid --repeats = 0: must be >= 1"),
-                                        (["--batch-sets", "0"], "invalid --batch-sets = 0: must be >= 1"),
-                                        (["--batch-sets", "-5"], "invalid --batch-sets = -5: must be >= 1")])
+@pytest.mark.parametrize("args,named", [(["--repeats", "0"], "bench: invalid --repeats = 0: must be"),
+                                        (["--batch-sets", "0"], "bench: invalid --batch-sets = 0: must be"),
+                                        (["--batch-sets", "-5"], "bench: invalid --batch-sets = -5: must be"),
+                                        (["--batch-sets", "100000000"], "bench: invalid --batch-sets = 100000000")])
 def test_bench_refuses_empty_repeats_and_batches_by_name(args, named):
     assert_refused(cli("bench", "--no-opensim", "--cycles", "1", "--repeats", "1", *args), named)
