@@ -25,6 +25,7 @@ from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Uni
 import numpy as np
 
 from . import _core
+from .checks import is_integer
 
 __all__ = ["KneeTask", "TaskResult", "MuscleTaskResult", "BatchResult", "QUADRICEPS", "DEFAULT_SETTINGS"]
 
@@ -168,8 +169,8 @@ def _settings(load_W, num_cycles, averaging_cycle, integrator, relative_toleranc
               right_hand_side, effective_excitation, locate_rise_fall_switches) -> dict:
     for name, v in (("num_cycles", num_cycles), ("averaging_cycle", averaging_cycle),
                     ("max_steps_per_segment", max_steps_per_segment)):
-        if isinstance(v, float) and not v.is_integer():
-            raise _core.InvalidParameterError(f"knee task settings: invalid {name} = {v}: must be an integer")
+        if not is_integer(v):  # True would pass for 1 and 2.7 be truncated
+            raise _core.InvalidParameterError(f"knee task settings: invalid {name} = {v!r}: must be an integer")
     return dict(load_W=float(load_W), num_cycles=int(num_cycles), averaging_cycle=int(averaging_cycle),
                 integrator=str(integrator), relative_tolerance=float(relative_tolerance),
                 absolute_tolerance=float(absolute_tolerance), accuracy=float(accuracy),
@@ -181,6 +182,17 @@ def _settings(load_W, num_cycles, averaging_cycle, integrator, relative_toleranc
 
 
 _DEFAULTS = DEFAULT_SETTINGS
+
+
+def _real_array(parameters, where: str) -> np.ndarray:
+    """Parameters as a float array, refusing what the conversion would silently change: the
+    imaginary part of a complex array, the masked entries of a masked array."""
+    if np.iscomplexobj(parameters):
+        raise _core.InvalidParameterError(
+            f"{where}: invalid parameters = complex array: must be real (the imaginary part would be dropped)")
+    if np.ma.isMaskedArray(parameters) and np.ma.is_masked(parameters):
+        raise _core.InvalidParameterError(f"{where}: invalid parameters = masked array: fill or drop the masked entries")
+    return np.asarray(parameters, dtype=float)
 
 
 class KneeTask:
@@ -269,7 +281,7 @@ class KneeTask:
                 ex.append(e)
             d = self._core.simulate(ex, output_interval_s=output_interval_s, **s)
         else:
-            d = self._core.simulate(np.asarray(parameters, dtype=float), output_interval_s=output_interval_s, **s)
+            d = self._core.simulate(_real_array(parameters, "knee task"), output_interval_s=output_interval_s, **s)
         per = {code: MuscleTaskResult(**m) for code, m in d.pop("per_muscle").items()}
         return TaskResult(per_muscle=per, **d)
 
@@ -277,12 +289,12 @@ class KneeTask:
         """Summaries of an (N x 39) or (N x 12) array of parameter sets on ``threads`` threads
         (default: all cores). Bitwise the same results whatever the thread count."""
         s = _settings(**{**_DEFAULTS, **self._check(settings)})
-        P = np.asarray(parameters, dtype=float)
+        P = _real_array(parameters, "knee task batch")
         if P.ndim != 2:
             raise _core.InvalidParameterError(
                 f"knee task batch: invalid parameters shape = {P.shape}: expected (sets, 39) or (sets, 12)")
-        if threads is not None and int(threads) < 1:
-            raise _core.InvalidParameterError(f"knee task batch: invalid threads = {threads}: must be >= 1")
+        if threads is not None and not (is_integer(threads) and threads >= 1):
+            raise _core.InvalidParameterError(f"knee task batch: invalid threads = {threads!r}: must be an integer >= 1")
         d = self._core.simulate_batch(P, threads=0 if threads is None else int(threads), **s)
         return BatchResult(muscle_codes=self.muscle_codes, **d)
 

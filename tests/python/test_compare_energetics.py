@@ -49,7 +49,10 @@ def test_each_run_priced_by_its_own_model_reproduces_its_prediction(runs):
         for m in d["total_W"]:
             assert d["heat_W"][m] + d["work_W"][m] == pytest.approx(l["priced_by"][m]["total_W"], rel=1e-12)
     paths = write_comparison_report(doc, str(base / "report"))
-    assert json.loads(open(paths[0]).read())["format"] == "vo2sim.energetics_comparison"
+    from vo2sim import jsonfile
+    written = json.loads(open(paths[0]).read())
+    assert written["format"] == "vo2sim.energetics_comparison"
+    jsonfile.validate(written, "energetics_comparison", paths[0])  # its published schema
 
 
 def test_the_report_is_self_contained_and_its_images_load(runs, tmp_path):
@@ -63,7 +66,8 @@ def test_the_report_is_self_contained_and_its_images_load(runs, tmp_path):
 def test_bad_inputs_are_named_and_nothing_is_written(runs, tmp_path):
     base, dirs = runs
     (tmp_path / "other.json").write_text(json.dumps({"format": "something"}))
-    for args, match in (([str(tmp_path / "missing")], "cannot read"), ([str(tmp_path / "other.json")], "not a vo2sim predict")):
+    for args, match in (([str(tmp_path / "missing")], "cannot read"),
+                        ([str(tmp_path / "other.json")], "not a valid vo2sim predict results.json")):
         r = run_cli("compare-energetics", *args, "--out", str(tmp_path / "o"))
         assert r.returncode == 2 and match in r.stderr, r.stderr
         assert not (tmp_path / "o").exists()

@@ -146,9 +146,10 @@ def kendall_tau(a: Sequence[float], b: Sequence[float]) -> Tuple[float, int]:
     a, b = np.asarray(a), np.asarray(b)
     n = len(a)
     concordant = discordant = 0
+    order = lambda x, y: int(x > y) - int(x < y)  # by comparison: two failed sets (inf) tie
     for i in range(n):
         for j in range(i + 1, n):
-            s = np.sign(a[i] - a[j]) * np.sign(b[i] - b[j])
+            s = order(a[i], a[j]) * order(b[i], b[j])
             if s > 0 or (a[i] == a[j] and b[i] == b[j]):
                 concordant += 1
             else:

@@ -4,6 +4,7 @@
 #include "io/EmbeddedData.h"
 #include "io/JsonDocument.h"
 #include "vo2sim/InvalidParameter.h"
+#include "vo2sim/KneeExtensionErgometer.h"
 
 #include <algorithm>
 #include <array>
@@ -181,7 +182,7 @@ std::vector<double> KneeExtensionTask::getTypicalParameterSet() const {
 
 void KneeExtensionTask::validateSettings(const Settings& s) {
     const char* w = "knee task settings";
-    if (!(std::isfinite(s.load_W) && s.load_W >= 0)) throw InvalidParameter(w, "load_W", s.load_W, "must be finite and >= 0");
+    KneeExtensionErgometer::checkLoad(w, s.load_W);
     if (!(s.numCycles >= 1 && s.numCycles <= 1000))
         throw InvalidParameter(w, "num_cycles", double(s.numCycles), "must be in [1, 1000]");
     if (!(s.averagingCycle >= -1 && s.averagingCycle < s.numCycles))
