@@ -46,6 +46,7 @@ RESULTS_FORMAT = "vo2sim.predict_results"
 STUDY_LOADS_W = (0.0, 11.0, 23.5, 35.5, 47.0)
 ERROR_LIMIT_DEG2S = 5.0
 STARTS = ("random", "typical", "continuation")
+STRATEGIES = ("trials", "converged")
 INFEASIBLE_OFFSET = 1e6
 #: A run's size: trials per load and loads (trial_seed keeps every trial's seed distinct within them).
 MAX_TRIALS = 1000
@@ -83,6 +84,21 @@ class PredictSettings:
     #: further MATLAB ``ga`` options as (name, value) pairs, GAOptions names (crossover_fraction,
     #: crossover, mutation, elite_count, stall_generations, ...); () = MATLAB's defaults
     ga_options: Tuple[Tuple[str, object], ...] = ()
+    #: How a load's trials are run. ``trials``: `trials` independent trials, each for
+    #: max_generations. ``converged`` (CMA-ES; docs/predict.md): restarts in the quadriceps'
+    #: 12 parameters (at most `trials`, each from the load's start with its own seed, the first
+    #: with population_size (None: CMA-ES's default for 12 parameters, 11), each next one with
+    #: restart_population_growth times more, IPOP), until the best two acceptable ones agree
+    #: within `restart_agreement`; then one run in all 39 parameters from the best of them with
+    #: step `refine_sigma0` and CMA-ES's default population (14); every run stops when its best
+    #: cost has improved by less than `stall_tolerance` in `stall_generations` generations, or
+    #: at max_generations.
+    strategy: str = "trials"
+    stall_generations: int = 0          #: 0: no stagnation rule (CMA-ES)
+    stall_tolerance: float = 0.005
+    restart_agreement: float = 0.005
+    restart_population_growth: float = 2.0  #: population factor per restart (2: IPOP; 1: same-size restarts)
+    refine_sigma0: float = 0.02
 
     def validate(self) -> None:
         """Raise InvalidParameterError (or OptimizerError, a ValueError too) naming the first
@@ -137,6 +153,26 @@ class PredictSettings:
                 bad("ga_options", names, str(e))
         # The knee task checks this too, but only once the run has begun writing its checkpoints.
         require_integer("predict", "num_cycles", self.num_cycles, 1, 1000)
+        if self.strategy not in STRATEGIES:
+            bad("strategy", self.strategy, f"must be one of {', '.join(STRATEGIES)}")
+        if self.strategy == "converged":
+            if self.optimizer != "cmaes":
+                bad("optimizer", self.optimizer, "the converged strategy restarts CMA-ES; use cmaes")
+            if self.quadriceps_only:
+                bad("quadriceps_only", True, "the converged strategy searches the quadriceps first and then all "
+                                             "muscles; it has no quadriceps-only form")
+            if self.start == "random":
+                bad("start", self.start, "the converged strategy restarts from the load's start: typical or continuation")
+            if self.trials > MAX_TRIALS - 1:
+                bad("trials", self.trials, f"at most {MAX_TRIALS - 1} restarts (the refinement is one trial more)")
+        require_integer("predict", "stall_generations", self.stall_generations, 0, self.max_generations,
+                        "generations without a stall_tolerance improvement before a run stops; 0: never")
+        require_number("predict", "stall_tolerance", self.stall_tolerance, 0, 1, why="a fraction of the best rate")
+        require_number("predict", "restart_agreement", self.restart_agreement, 0, 1, why="a fraction of the best rate")
+        require_number("predict", "restart_population_growth", self.restart_population_growth, 1, 4,
+                       why="the factor by which each restart's population grows")
+        require_number("predict", "refine_sigma0", self.refine_sigma0, 0, 1, lo_open=True,
+                       why="a fraction of each parameter's range")
 
 
 def trial_seed(seed: int, load_index: int, trial: int) -> int:
@@ -153,6 +189,16 @@ def trial_seed(seed: int, load_index: int, trial: int) -> int:
 PRESETS: Dict[str, PredictSettings] = {
     "quick": PredictSettings(trials=1, optimizer="cmaes", population_size=14, max_generations=45,
                              start="continuation", sigma0=0.05),
+    "converged": PredictSettings(trials=4, optimizer="cmaes", strategy="converged", start="continuation",
+                                 sigma0=0.1, max_generations=600, stall_generations=50, stall_tolerance=0.005,
+                                 restart_agreement=0.005, refine_sigma0=0.02),
+    # The reference for "converged" (docs/predict.md), run once with its own seeds: five restarts
+    # with a wider first step, populations growing 1.5x (11 to 56), each to a tight stall, none
+    # stopped early by agreement, then the refinement in all muscles to the same tight stall. Its
+    # best rates are the best known.
+    "reference": PredictSettings(trials=5, optimizer="cmaes", strategy="converged", start="continuation",
+                                 sigma0=0.2, max_generations=3000, stall_generations=100, stall_tolerance=0.001,
+                                 restart_agreement=0.0, restart_population_growth=1.5, refine_sigma0=0.02),
     "paper": PredictSettings(trials=10, optimizer="ga", max_generations=100),
 }
 
@@ -350,7 +396,9 @@ def run_trial(task, evaluate, s: PredictSettings, load: float, seed: int, checkp
     x_start = _free_parameters(task.typical_parameters(), quad, s.quadriceps_only) if start is None else start
     given = s.start in ("typical", "continuation")
     if s.optimizer == "cmaes":
-        opt = CMAES(b, CMAOptions(population_size=s.population_size, sigma0=s.sigma0, max_generations=s.max_generations),
+        opt = CMAES(b, CMAOptions(population_size=s.population_size, sigma0=s.sigma0, max_generations=s.max_generations,
+                                  stall_generations=s.stall_generations, stall_tolerance=s.stall_tolerance,
+                                  infeasible_offset=INFEASIBLE_OFFSET if s.cost == "constrained" else math.inf),
                     seed=seed)
         x0 = x_start if given else b.lower + np.random.default_rng(seed).uniform(size=b.dim) * b.width
         run = lambda: opt.run(objective, x0=x0, checkpoint=checkpoint, resume=resume, progress=progress)  # noqa: E731
@@ -432,7 +480,7 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
     record_settings(os.path.join(ck_dir, "settings.json"), settings_doc, resume,
                     f"predict: --resume in {out_dir!r}: the checkpoints")
     conversion = load_vo2_conversion()
-    n_trials_total = len(settings.loads_W) * settings.trials
+    n_trials_total = len(settings.loads_W) * (settings.trials + (settings.strategy == "converged"))
     t_start = time.perf_counter()
     done_trials = 0
     resumed_trials = 0  # finished before this process started: no time spent on them here
@@ -445,44 +493,59 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
     by_index: Dict[int, dict] = {}
     for pos, li in enumerate(order):
         load = settings.loads_W[li]
-        trials = []
-        start_x, start = None, None  # a continuation start: chosen once per load, when first needed
-        for ti in range(settings.trials):
+        trials: List[dict] = []
+        chosen = {}  # a continuation start: chosen once per load, when first needed
+
+        def run_one(ti: int, s_t: PredictSettings, stage: Optional[str] = None, x_start=None, note: Optional[dict] = None,
+                    pos=pos, li=li, load=load, chosen=chosen) -> dict:
+            """Trial `ti` at this load with settings `s_t`: read back if finished before a resume,
+            else run (from `x_start`, or the load's continuation start) and recorded."""
+            nonlocal done_trials, resumed_trials
             seed = trial_seed(settings.seed, li, ti)
             base = os.path.join(ck_dir, f"load{li}_trial{ti}")
             done_path = base + ".done.json"
             if resume and os.path.exists(done_path):
-                trials.append(read_document(done_path, "predict_trial", "finished trial"))
                 done_trials += 1
                 resumed_trials += 1
-                continue
+                return read_document(done_path, "predict_trial", "finished trial")
             first_generation: List[int] = []  # of this trial in this process (> 1 after a resume)
 
-            def progress(rec: GenerationRecord, pos=pos, ti=ti, load=load, first_generation=first_generation):
+            def progress(rec: GenerationRecord):
                 err = rec.extras.get("movement_error_deg2s", np.array([np.nan]))
                 feasible = float(np.mean(err <= ERROR_LIMIT_DEG2S)) if err.size else 0.0
                 elapsed = time.perf_counter() - t_start
                 if not first_generation:
                     first_generation.append(rec.generation)
                 eta = estimate_remaining_s(elapsed, n_trials_total, done_trials, resumed_trials, rec.generation,
-                                           first_generation[0], settings.max_generations)
-                print(f"load {load:g} W ({pos + 1}/{len(settings.loads_W)}), trial {ti + 1}/{settings.trials}, "
+                                           first_generation[0], s_t.max_generations)
+                what = f"trial {ti + 1}/{settings.trials}" if stage is None else f"{stage} run {ti + 1}"
+                print(f"load {load:g} W ({pos + 1}/{len(settings.loads_W)}), {what}, "
                       f"generation {rec.generation}: best {_describe_cost(rec.best_cost, settings)}, "
                       f"feasible {100 * feasible:.0f} %, ETA {eta / 60:.1f} min (at most)", file=log, flush=True)
 
             t0 = time.perf_counter()
-            if settings.start == "continuation" and start is None:
-                start_x, start = choose_start(task, starts_evaluate, settings, load,
-                                              [(d["load_W"], d["parameters"]) for d in by_index.values()])
+            if x_start is None and settings.start == "continuation":
+                if s_t.quadriceps_only not in chosen:
+                    chosen[s_t.quadriceps_only] = choose_start(
+                        task, starts_evaluate, s_t, load, [(d["load_W"], d["parameters"]) for d in by_index.values()])
+                x_start, note = chosen[s_t.quadriceps_only]
             choosing_s = time.perf_counter() - t0
-            res = run_trial(task, evaluate, settings, load, seed, base + ".json", resume, progress, start_x)
+            res = run_trial(task, evaluate, s_t, load, seed, base + ".json", resume, progress, x_start)
             # res.wall_time_s is the optimizer's time summed over every process that resumed it.
-            trial = _trial_doc(task, settings, ti, seed, res, choosing_s + res.wall_time_s)
-            if start is not None:
-                trial["start"] = start
+            trial = _trial_doc(task, s_t, ti, seed, res, choosing_s + res.wall_time_s)
+            if note is not None:
+                trial["start"] = note
+            if stage is not None:
+                trial["stage"] = stage
             write_json_atomically(done_path, trial)
-            trials.append(trial)
             done_trials += 1
+            return trial
+
+        if settings.strategy == "trials":
+            for ti in range(settings.trials):
+                trials.append(run_one(ti, settings))
+        else:
+            trials = _converged_load(task, settings, run_one)
         by_index[li] = _load_doc(task, settings, load, trials, conversion)
     doc = {"format": RESULTS_FORMAT, "format_version": 1, "vo2sim_version": _core.__version__,
            "settings": settings_doc, "vo2_conversion": conversion, "evaluator": "dask" if scheduler else "local",
@@ -494,6 +557,38 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, log, task, eval
         from .report import write_report
         write_report(doc, out_dir, task)
     return doc
+
+
+def _converged_load(task, s: PredictSettings, run_one) -> List[dict]:
+    """The ``converged`` strategy at one load (PredictSettings.strategy): IPOP restarts of CMA-ES
+    in the quadriceps' 12 parameters, until the best two acceptable ones agree, then one run in
+    all 39 from the best of them. `run_one(index, settings, stage, x_start, note)` runs (or reads
+    back) one trial. Returns the trials, restarts first."""
+    pop0 = s.population_size or cmaes_default_population(3 * len(QUADRICEPS))
+    trials: List[dict] = []
+    for r in range(s.trials):
+        s_r = dataclasses.replace(s, quadriceps_only=True,
+                                  population_size=int(round(pop0 * s.restart_population_growth ** r)))
+        trials.append(run_one(r, s_r, "quadriceps"))
+        rates = sorted(t["metabolic_rate_W"] for t in trials if t["acceptable"])
+        if len(rates) >= 2 and rates[1] - rates[0] <= s.restart_agreement * rates[0]:
+            break
+    best = _best_trial(trials)
+    x = np.asarray(best["parameters"], dtype=float)
+    # pycma's default population for 39 parameters (14): population_size sizes the first restart.
+    s_full = dataclasses.replace(s, quadriceps_only=False, sigma0=s.refine_sigma0, population_size=None)
+    x = _trial_bounds(task, s_full).clip(x[None, :])[0]
+    trials.append(run_one(s.trials, s_full, "all muscles", x,
+                          {"chosen": f"the best quadriceps run (trial {best['trial']})", "candidates": []}))
+    return trials
+
+
+def _best_trial(trials: List[dict]) -> dict:
+    """The lowest-energy acceptable trial, or, if none is acceptable, the closest to it."""
+    ok = [t for t in trials if t["acceptable"]]
+    if ok:
+        return min(ok, key=lambda t: t["metabolic_rate_W"])
+    return min(trials, key=lambda t: math.inf if t["movement_error_deg2s"] is None else t["movement_error_deg2s"])
 
 
 def estimate_remaining_s(elapsed_s: float, trials_total: int, trials_done: int, trials_resumed: int,
@@ -543,6 +638,7 @@ def _trial_doc(task, s: PredictSettings, index: int, seed: int, res, wall: float
             "parameters": x.tolist(), "evaluations": res.evaluations, "generations": res.generations,
             "wall_time_s": wall, "stop_reason": res.stop_reason,
             "best_cost_per_generation": [h.best_cost if math.isfinite(h.best_cost) else None for h in hist],
+            "cumulative_evaluations": [h.evaluations for h in hist],
             "populations": [{"generation": hist[i].generation,
                              "movement_error_deg2s": _nan_list(hist[i].extras.get("movement_error_deg2s")),
                              "metabolic_rate_W": _nan_list(hist[i].extras.get("metabolic_rate_W"))} for i in picks]}
@@ -553,11 +649,7 @@ def _nan_list(a) -> list:
 
 
 def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], conversion: dict) -> dict:
-    ok = [t for t in trials if t["acceptable"]]
-    if ok:
-        win = min(ok, key=lambda t: t["metabolic_rate_W"])
-    else:  # none acceptable: the closest to acceptable, flagged
-        win = min(trials, key=lambda t: math.inf if t["movement_error_deg2s"] is None else t["movement_error_deg2s"])
+    win = _best_trial(trials)  # none acceptable: the closest to acceptable, flagged
     # The winner once more with its time series and per-muscle energies (for the report).
     r = task.simulate(np.asarray(win["parameters"]), load_W=load, num_cycles=s.num_cycles, output_interval_s=0.01)
     model = task.established_energetics

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .optimize.common import write_text_atomically  # noqa: E402
-from .predict import ERROR_LIMIT_DEG2S, load_thigh_vo2_data  # noqa: E402
+from .predict import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, load_thigh_vo2_data  # noqa: E402
 
 __all__ = ["write_report"]
 
@@ -151,6 +151,69 @@ def _energy_figure(doc: dict) -> str:
     return _png(fig)
 
 
+def _trial_curve(trial: dict, constrained: bool):
+    """(simulations after each generation, best acceptable rate so far or nan): from the
+    trial's record (results without cumulative_evaluations: an even share per generation)."""
+    best = np.array([np.nan if c is None else c for c in trial["best_cost_per_generation"]], dtype=float)
+    n = trial.get("cumulative_evaluations")
+    if n is None:
+        n = np.linspace(trial["evaluations"] / max(len(best), 1), trial["evaluations"], len(best))
+    if constrained:
+        best[best >= INFEASIBLE_OFFSET] = np.nan
+    return np.asarray(n, dtype=float), best
+
+
+def _trial_label(trial: dict) -> str:
+    return f"{trial.get('stage', 'trial')} {trial['trial']}"
+
+
+def _convergence_figure(doc: dict) -> str:
+    """Per load, each trial's best acceptable rate (constrained cost; else its cost) against the
+    simulations run at that load, the trials one after another as the run made them."""
+    constrained = doc["settings"]["cost"] == "constrained"
+    loads = doc["loads"]
+    fig, axes = plt.subplots(1, len(loads), figsize=(3.6 * len(loads), 3.6), squeeze=False)
+    for ax, load in zip(axes[0], loads):
+        offset = 0.0
+        for trial in load["trials"]:
+            n, best = _trial_curve(trial, constrained)
+            ax.plot((offset + n) / 1000, best, lw=1.4 if trial["trial"] == load["winning_trial"] else 0.9,
+                    label=_trial_label(trial))
+            offset += trial["evaluations"]
+        ax.set_title(f"{load['load_W']:g} W")
+        ax.set_xlabel("simulations at this load (thousands)")
+        ok = [t["metabolic_rate_W"] for t in load["trials"] if t["acceptable"]]
+        if ok and constrained:  # the interesting range: from the best to 25 % above it
+            ax.axhspan(min(ok), min(ok) * 1.01, color="gray", alpha=0.25, label="within 1 % of the best")
+            ax.set_ylim(min(ok) * 0.99, min(ok) * 1.25)
+        ax.legend(fontsize=6)
+    axes[0][0].set_ylabel("best acceptable rate so far (W)" if constrained else "best cost so far")
+    fig.suptitle("Convergence: each trial's best against the simulations spent (gaps: nothing acceptable yet)")
+    return _png(fig)
+
+
+def _convergence_table(doc: dict) -> str:
+    """Per load: each trial's stage, simulations, time, result and stopping reason, and the
+    spread of the acceptable answers of the restarts (or trials)."""
+    rows = []
+    for load in doc["loads"]:
+        searched = [t for t in load["trials"] if t.get("stage") != "all muscles"]
+        ok = [t["metabolic_rate_W"] for t in searched if t["acceptable"]]
+        spread = f"{100 * (max(ok) - min(ok)) / min(ok):.2f} %" if len(ok) >= 2 else "-"
+        total = sum(t["evaluations"] for t in load["trials"])
+        for k, t in enumerate(load["trials"]):
+            head = (f"<td rowspan='{len(load['trials'])}'>{load['load_W']:g}</td>" if k == 0 else "")
+            tail = (f"<td rowspan='{len(load['trials'])}'>{total}</td><td rowspan='{len(load['trials'])}'>{spread}</td>"
+                    if k == 0 else "")
+            rate = "-" if t["metabolic_rate_W"] is None else f"{t['metabolic_rate_W']:.2f}"
+            rows.append(f"<tr>{head}<td>{html.escape(_trial_label(t))}</td><td>{t['evaluations']}</td>"
+                        f"<td>{t['wall_time_s'] / 60:.1f}</td><td>{rate}</td>"
+                        f"<td>{'yes' if t['acceptable'] else 'no'}</td><td>{html.escape(t['stop_reason'])}</td>{tail}</tr>")
+    return ("<table><tr><th>load (W)</th><th>trial</th><th>simulations</th><th>time (min)</th><th>best rate (W)</th>"
+            "<th>acceptable</th><th>stopped because</th><th>simulations at the load</th>"
+            "<th>spread of the acceptable restarts</th></tr>" + "".join(rows) + "</table>")
+
+
 def _winner_start(load: dict, doc: dict) -> str:
     """Where the winning trial started: the continuation candidate it chose, else the setting."""
     win = next((t for t in load["trials"] if t["trial"] == load["winning_trial"]), {})
@@ -159,7 +222,7 @@ def _winner_start(load: dict, doc: dict) -> str:
 
 def write_report(doc: dict, out_dir: str, task=None) -> str:
     """Write out_dir/report.html atomically; return its path."""
-    imgs = []
+    imgs = [("Convergence per load", _convergence_figure(doc))]
     for l in doc["loads"]:
         imgs.append((f"Optimization at {l['load_W']:g} W", _population_figure(l)))
     mid = doc["loads"][len(doc["loads"]) // 2]
@@ -174,6 +237,13 @@ def write_report(doc: dict, out_dir: str, task=None) -> str:
         f"<td>{l['ergometer_mean_power_W']:.1f}</td><td>{html.escape(_winner_start(l, doc))}</td></tr>"
         for l in doc["loads"])
     s = doc["settings"]
+    if s.get("strategy", "trials") == "converged":
+        search = (f"up to {s['trials']} CMA-ES restarts per load in the quadriceps' 12 parameters (population growing "
+                  f"{s['restart_population_growth']:g}x per restart, stopped when two acceptable ones agree within "
+                  f"{100 * s['restart_agreement']:g} %), then a refinement in all 13 muscles; each run stops when its "
+                  f"best improves by less than {100 * s['stall_tolerance']:g} % in {s['stall_generations']} generations")
+    else:
+        search = (f"{s['trials']} trial(s) per load, {'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'}")
     order = doc.get("continuation", {}).get("order_W")
     visited = (f"<p>Continuation: the loads were visited in the order {', '.join(f'{w:g}' for w in order)} W (first where "
                f"the typical set scores best); each start is the best at its load of the typical set, the winners "
@@ -181,7 +251,7 @@ def write_report(doc: dict, out_dir: str, task=None) -> str:
     os.makedirs(out_dir, exist_ok=True)
     page = html_page("vo2sim prediction", f"""<h1>vo2sim: predicted metabolic rate and VO2 in one-leg knee extension</h1>
 <p>vo2sim {html.escape(doc['vo2sim_version'])}; optimizer {html.escape(s['optimizer'])}, cost {html.escape(s['cost'])},
-{s['trials']} trial(s) per load, {'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'},
+{html.escape(search)},
 energetics {html.escape(doc['loads'][0].get('energetics_model', 'tsianos2012'))} (what was minimized and predicted),
 {s['num_cycles']} cycles from rest (the last averaged); {html.escape(doc['evaluator'])} evaluation;
 wall time {doc['wall_time_s'] / 60:.1f} min. VO2: pulmonary rise = leg rate / {doc['vo2_conversion']['aerobic_W_per_L_min']:g}
@@ -192,6 +262,8 @@ wall time {doc['wall_time_s'] / 60:.1f} min. VO2: pulmonary rise = leg rate / {d
 <th>winning trial's start</th></tr>
 {rows}</table>
 {visited}
+<h2>Trials per load</h2>
+{_convergence_table(doc)}
 <p>Measured points: thigh VO2 from Krustrup, Hellsten &amp; Bangsbo 2004 and Ferguson et al. 2006 (the same
 laboratory and ergometer as the study's Andersen &amp; Saltin 1985 data, other subjects; primary component only at
 30 and 50 W, where a slow component adds).</p>

@@ -190,3 +190,56 @@ def test_bad_bounds_and_seeds_are_named():
         CMAES(bounds(2), seed=-1)
     with pytest.raises(OptimizerError, match="sigma0"):
         CMAES(bounds(2), CMAOptions(sigma0=2.0))
+
+
+def test_cmaes_stops_where_its_best_stops_improving_by_the_stall_tolerance():
+    """On 1 + 0.1 |x - 0.3|^2 the best falls by percents, then by less: a run with
+    stall_generations = 8 and stall_tolerance = 0.5 % is the run without the rule, generation
+    for generation, up to the first generation whose best is within 0.5 % of the best 8
+    generations before (found here in the free run's history), where it stops."""
+    def shallow(X):
+        return 1.0 + 0.1 * sphere(X)
+    b = bounds(4)
+    free = CMAES(b, CMAOptions(max_generations=80, function_tolerance=0), seed=5).run(Recorder(shallow))
+    best = [h.best_cost for h in free.history]
+    expected = next(g for g in range(9, len(best) + 1) if best[g - 9] - best[g - 1] <= 0.005 * best[g - 1])
+    assert 20 < expected < free.generations, "the test needs a stall well inside the free run"
+    r = CMAES(b, CMAOptions(max_generations=80, function_tolerance=0, stall_generations=8, stall_tolerance=0.005),
+              seed=5).run(Recorder(shallow))
+    assert r.stop_reason.startswith("stalled") and r.generations == expected
+    assert [h.best_cost for h in r.history] == best[:expected]
+
+
+def test_an_infeasible_cost_stalls_on_its_violation_not_on_its_offset():
+    """A constrained cost offset + violation, never feasible: measured against the offset 1e6
+    every improvement is below 0.5 % and the run stalls at the first window; measured on the
+    violation (infeasible_offset = 1e6) the falling violation is progress and the run goes on."""
+    def violated(X):
+        return 1e6 + 1.0 + 100 * sphere(X)
+    b = bounds(4)
+    o = dict(max_generations=60, function_tolerance=0, stall_generations=10, stall_tolerance=0.005)
+    raw = CMAES(b, CMAOptions(**o), seed=2).run(Recorder(violated))
+    assert raw.stop_reason.startswith("stalled") and raw.generations == 11
+    on_violation = CMAES(b, CMAOptions(**o, infeasible_offset=1e6), seed=2).run(Recorder(violated))
+    v = np.array([h.best_cost for h in on_violation.history]) - 1e6
+    assert on_violation.generations > 11
+    # Wherever it ran on past a full window, the violation had fallen by more than 0.5 %.
+    for g in range(11, on_violation.generations):
+        assert v[g - 11] - v[g - 1] > 0.005 * v[g - 1]
+
+
+def test_becoming_feasible_within_the_window_is_progress():
+    """Infeasible (1e6 + a violation that never moves) until the first point inside a ball,
+    then feasible: the window that spans the change does not stop the run."""
+    def step(X):
+        d = sphere(X)
+        return np.where(d < 0.5, d + 10.0, 1e6 + 3.0)
+    b = bounds(3)
+    r = CMAES(b, CMAOptions(max_generations=200, function_tolerance=0, stall_generations=5, infeasible_offset=1e6),
+              seed=1).run(Recorder(step))
+    best = np.array([h.best_cost for h in r.history])
+    feasible_from = int(np.argmax(best < 1e6))
+    assert best[0] >= 1e6 and feasible_from > 0, "the test needs a run that starts infeasible"
+    # The violation never moves, so without the feasibility exception the run would have stopped
+    # at generation 6 whenever it became feasible later than that.
+    assert r.generations > feasible_from + 1

@@ -1,6 +1,7 @@
 """The prediction pipeline (vo2sim predict) end to end on tiny budgets: schema-valid results, a
 report whose every image loads in headless Chromium, kill -9 and resume, a two-worker Dask cluster
 against local execution, the regression guard, and bad input."""
+import dataclasses
 import io
 import json
 import math
@@ -108,15 +109,18 @@ def _outcome(path):
             for l in d["loads"]]
 
 
-@pytest.mark.parametrize("optimizer", ["cmaes", "ga"])
-def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path, optimizer):
-    args = [*TINY_CLI, "--optimizer", optimizer, "--max-generations", "6"]
+@pytest.mark.parametrize("optimizer,extra,killed_trial", [
+    ("cmaes", [], 0), ("ga", [], 0),
+    # the converged strategy, killed in its second restart (the first one finished)
+    ("cmaes", ["--strategy", "converged", "--trials", "2", "--restart-agreement", "0"], 1)])
+def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path, optimizer, extra, killed_trial):
+    args = [*TINY_CLI, "--optimizer", optimizer, "--max-generations", "6", *extra]
     whole = tmp_path / "whole"
     assert _cli(*args, "--out", str(whole)).returncode == 0
     cut = tmp_path / "cut"
     proc = subprocess.Popen([sys.executable, "-m", "vo2sim", *args, "--out", str(cut)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ck = cut / "checkpoints" / "load0_trial0.json"
+    ck = cut / "checkpoints" / f"load0_trial{killed_trial}.json"
     kill_at_generation(proc, ck, 2)
     assert not (cut / "results.json").exists(), "the run finished before it could be killed"
     generation = json.loads(ck.read_text())["generation"]
@@ -131,7 +135,7 @@ def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path, optimize
     assert _outcome(cut / "results.json") == _outcome(whole / "results.json")
     # The trial's wall time counts the generations run before the kill: at least the optimizer
     # time its final checkpoint has summed over both processes.
-    trial = json.loads((cut / "results.json").read_text())["loads"][0]["trials"][0]
+    trial = json.loads((cut / "results.json").read_text())["loads"][0]["trials"][killed_trial]
     assert trial["wall_time_s"] >= json.loads(ck.read_text())["wall_time_s"] > 0
 
 
@@ -661,3 +665,53 @@ def test_sigma0_on_the_command_line_reaches_cma_es(tmp_path):
         err = np.array(doc["loads"][0]["trials"][0]["populations"][0]["movement_error_deg2s"], dtype=float)
         spread[sigma] = float(np.nanmax(err) - np.nanmin(err))
     assert spread[0.2] > 3 * spread[0.02]
+
+
+def test_the_converged_strategy_restarts_in_the_quadriceps_then_refines_in_all_muscles(tmp_path):
+    """On a small budget (docs/predict.md, "The converged preset"): restarts in the 12
+    quadriceps parameters, each with a population twice the last (IPOP) and its own seed, then
+    one run in all 39 parameters that starts from the best restart's parameters, evaluated as
+    given, so that it can only end as well or better; the winner is the best of them all; the
+    report shows every trial against its simulations and the stopping reasons."""
+    s = PredictSettings(loads_W=(23.5,), trials=2, optimizer="cmaes", strategy="converged", population_size=4,
+                        max_generations=3, num_cycles=1, start="typical", restart_agreement=0.0,
+                        stall_generations=2, stall_tolerance=0.5, refine_sigma0=0.01)
+    doc = predict(s, str(tmp_path), log=open(os.devnull, "w"))
+    validate(doc)
+    load = doc["loads"][0]
+    trials = load["trials"]
+    assert [t["stage"] for t in trials] == ["quadriceps", "quadriceps", "all muscles"]
+    assert [t["trial"] for t in trials] == [0, 1, 2]
+    assert len({t["seed"] for t in trials}) == 3
+    # Generation sizes: the given start once, then 4, 8 per generation; the refinement pycma's 14.
+    for t, pop in zip(trials, (4, 8, 14)):
+        n = np.diff([0] + t["cumulative_evaluations"])
+        assert n[0] == pop + 1 and all(n[1:] == pop) and t["cumulative_evaluations"][-1] == t["evaluations"]
+        assert len(t["best_cost_per_generation"]) == t["generations"]
+    task = vo2sim.KneeTask()
+    others = [i for i, c in enumerate(task.muscle_codes) if c not in ("VL", "VI", "VM", "RF")]
+    for t in trials[:2]:
+        assert all(t["parameters"][3 * i] == 0.0 for i in others)
+        assert t["stop_reason"]
+    quad_best = min(trials[:2], key=lambda t: t["cost"])
+    assert trials[2]["start"]["chosen"] == f"the best quadriceps run (trial {quad_best['trial']})"
+    assert trials[2]["cost"] <= quad_best["cost"]
+    # Its first generation holds the start, whose movement error is the best restart's.
+    assert quad_best["movement_error_deg2s"] in trials[2]["populations"][0]["movement_error_deg2s"]
+    ok = [t for t in trials if t["acceptable"]]
+    expected = min(ok, key=lambda t: t["metabolic_rate_W"]) if ok else min(trials, key=lambda t: t["movement_error_deg2s"])
+    assert load["winning_trial"] == expected["trial"]
+    page = (tmp_path / "report.html").read_text()
+    assert "Convergence per load" in page and "Trials per load" in page
+    for t in trials:
+        assert f"<td>{t['stage']} {t['trial']}</td><td>{t['evaluations']}</td>" in page
+
+
+@pytest.mark.parametrize("change,match", [
+    (dict(optimizer="ga"), "optimizer"), (dict(quadriceps_only=True), "quadriceps_only"),
+    (dict(start="random"), "start"), (dict(trials=1000), "trials"), (dict(restart_population_growth=0.5), "growth"),
+    (dict(stall_generations=-1), "stall_generations"), (dict(refine_sigma0=0.0), "refine_sigma0")])
+def test_a_converged_strategy_it_cannot_run_is_refused_with_the_setting_named(change, match):
+    from vo2sim.predict import PRESETS
+    with pytest.raises(ValueError, match=match):
+        dataclasses.replace(PRESETS["converged"], **change).validate()

@@ -43,7 +43,8 @@ def cmd_predict(a):
     if a.cycles is not None:
         overrides["num_cycles"] = a.cycles
     for name in ("trials", "optimizer", "cost", "energy_weight", "population_size", "max_generations", "seed", "start",
-                 "sigma0"):
+                 "sigma0", "strategy", "stall_generations", "stall_tolerance", "restart_agreement",
+                 "restart_population_growth", "refine_sigma0"):
         v = getattr(a, name)
         if v is not None:
             overrides[name] = v
@@ -68,8 +69,9 @@ def cmd_predict(a):
     if a.json:
         print(dumps({"results": os.path.join(out, "results.json"), "loads": summary}))
     else:
-        print(f"vo2sim predict ({a.preset} preset, {s.optimizer}, {s.trials} trial(s) per load): "
-              f"{doc['wall_time_s'] / 60:.1f} min")
+        per_load = (f"{s.trials} trial(s) per load" if s.strategy == "trials"
+                    else f"up to {s.trials} restarts and a refinement per load")
+        print(f"vo2sim predict ({a.preset} preset, {s.optimizer}, {per_load}): {doc['wall_time_s'] / 60:.1f} min")
         print("  load (W)  leg rate (W)  pulmonary VO2 rise (L/min)  knee-extensor VO2 (L/min)  acceptable")
         for l in summary:
             print(f"  {l['load_W']:8.1f}  {l['metabolic_rate_W']:12.1f}  {l['vo2_pulmonary_rise_L_min']:26.3f}  "
@@ -103,7 +105,7 @@ def _ga_option(text: str):
 
 
 def add_parsers(sub) -> None:
-    from ..predict import PRESETS, STARTS
+    from ..predict import PRESETS, STARTS, STRATEGIES
     p = sub.add_parser("predict", help="predict metabolic rate and VO2 at ergometer loads (the study's pipeline)",
                        description="Optimize the muscle excitations at each load (several trials), pick the "
                                    "lowest-energy acceptable one, convert to VO2; write results.json and report.html.")
@@ -130,6 +132,21 @@ def add_parsers(sub) -> None:
                         "(scattered|intermediate), intermediate_ratio, mutation (adaptfeasible|gaussian), "
                         "gaussian_scale, gaussian_shrink, elite_count, stall_generations, function_tolerance, "
                         "fitness_limit, time_limit_s (docs/predict.md)")
+    p.add_argument("--strategy", choices=list(STRATEGIES), default=None,
+                   help="trials: independent trials of max-generations each; converged: CMA-ES restarts in the "
+                        "quadriceps' 12 parameters until two agree, then a refinement in all 39 (docs/predict.md)")
+    p.add_argument("--stall-generations", type=int, default=None, metavar="N",
+                   help="stop a CMA-ES run when its best cost improved by less than --stall-tolerance in N "
+                        "generations (0: never; converged preset 50)")
+    p.add_argument("--stall-tolerance", type=float, default=None, metavar="FRACTION",
+                   help="the stagnation rule's improvement, a fraction of the best cost (converged preset 0.005)")
+    p.add_argument("--restart-agreement", type=float, default=None, metavar="FRACTION",
+                   help="converged: stop restarting when the two best acceptable rates agree within this fraction "
+                        "(converged preset 0.005; 0: run every restart)")
+    p.add_argument("--restart-population-growth", type=float, default=None, metavar="FACTOR",
+                   help="converged: each restart's population is the last one's times FACTOR (2: IPOP; 1: same size)")
+    p.add_argument("--refine-sigma0", type=float, default=None, metavar="FRACTION",
+                   help="converged: the all-muscle refinement's first step, a fraction of each range (0.02)")
     p.add_argument("--cycles", type=int, default=None, help="cycles per simulation (default 4, the last averaged)")
     p.add_argument("--quadriceps-only", action="store_true", help="12 free parameters, the other muscles unexcited")
     p.add_argument("--model", default=None, help="knee model file")

@@ -44,11 +44,26 @@ class CMAOptions:
     max_generations: int = 1000
     function_tolerance: float = 1e-11       #: pycma's tolfun
     time_limit_s: float = math.inf
+    #: Stop on stagnation: when the best cost has improved by less than ``stall_tolerance`` of
+    #: itself over the last ``stall_generations`` generations (0: never). A cost at or above
+    #: ``infeasible_offset`` is a constrained cost's infeasible one (offset + a violation, as
+    #: vo2sim.predict's); its improvement is measured on the violation, and becoming feasible is
+    #: always progress.
+    stall_generations: int = 0
+    stall_tolerance: float = 0.005
+    infeasible_offset: float = math.inf
 
     def validate(self) -> None:
         if self.population_size is not None:
             check_population_size("CMA-ES", self.population_size, self.max_generations)
         check_max_generations("CMA-ES", self.max_generations)
+        if not (is_integer(self.stall_generations) and 0 <= self.stall_generations <= self.max_generations):
+            raise OptimizerError(f"CMA-ES: invalid stall_generations = {self.stall_generations!r}: must be an integer "
+                                 f"in [0, max_generations = {self.max_generations}]")
+        require_number("CMA-ES", "stall_tolerance", self.stall_tolerance, 0, 1, why="a fraction of the best cost",
+                       error=OptimizerError)
+        require_number("CMA-ES", "infeasible_offset", self.infeasible_offset, 0, math.inf, lo_open=True, finite=False,
+                       why="the constrained cost's offset (inf: none)", error=OptimizerError)
         for name, lo, hi, lo_open, finite, why in (
                 ("sigma0", 0, 1, True, True, "a fraction of the range"),
                 ("function_tolerance", 0, math.inf, False, True, "pycma's tolfun"),
@@ -143,7 +158,7 @@ class CMAES:
             start = None if x0 is None else np.clip(np.asarray(x0, float), b.lower, b.upper)[None, :]
         stop = ""
         while True:
-            stop = self._stop(es, rng, generation, clock)
+            stop = self._stop(es, rng, generation, clock) or self._stalled(history)
             if stop:
                 break
             with rng.active():
@@ -210,6 +225,24 @@ class CMAES:
                 {k: math.nan if v is None else v for k, v in b["extras"].items()})
         return (es, rng, history, best, doc["generation"], doc["evaluations"], Clock(doc["wall_time_s"]), z0,
                 injected)
+
+    def _stalled(self, history) -> str:
+        """The stagnation rule (CMAOptions.stall_generations): a reason to stop, or ""."""
+        o = self.options
+        n = o.stall_generations
+        if n <= 0 or len(history) <= n:
+            return ""
+        now, then = history[-1].best_cost, history[-1 - n].best_cost
+        if not math.isfinite(now):
+            return ""
+        if now < o.infeasible_offset <= then:
+            return ""  # became feasible within the window
+        if now >= o.infeasible_offset:
+            now, then = now - o.infeasible_offset, then - o.infeasible_offset
+        if then - now <= o.stall_tolerance * abs(now):
+            return (f"stalled: the best cost improved by {then - now:.4g} ({100 * (then - now) / max(abs(now), 1e-300):.3g} %) "
+                    f"in {n} generations (stall_tolerance {100 * o.stall_tolerance:g} %)")
+        return ""
 
     def _stop(self, es, rng: _PycmaRandom, generation: int, clock: Clock) -> str:
         o = self.options
