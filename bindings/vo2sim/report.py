@@ -220,6 +220,18 @@ def _winner_start(load: dict, doc: dict) -> str:
     return win.get("start", {}).get("chosen", doc["settings"]["start"])
 
 
+def describe_search(s: dict) -> str:
+    """A run's search in words, from its recorded settings (results.json's or sensitivity.json's)."""
+    if s.get("strategy", "trials") == "converged":
+        return (f"up to {s['trials']} CMA-ES restarts per load in the quadriceps' 12 parameters (population growing "
+                f"{s['restart_population_growth']:g}x per restart, stopped when two acceptable ones agree within "
+                f"{100 * s['restart_agreement']:g} %), then a refinement in all 13 muscles; each run stops when its "
+                f"best improves by less than {100 * s['stall_tolerance']:g} % in {s['stall_generations']} generations "
+                f"(at most {s['max_generations']})")
+    return (f"{s['trials']} trial(s) per load of {s['max_generations']} generations, "
+            f"{'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'}")
+
+
 def write_report(doc: dict, out_dir: str, task=None) -> str:
     """Write out_dir/report.html atomically; return its path."""
     imgs = [("Convergence per load", _convergence_figure(doc))]
@@ -237,13 +249,7 @@ def write_report(doc: dict, out_dir: str, task=None) -> str:
         f"<td>{l['ergometer_mean_power_W']:.1f}</td><td>{html.escape(_winner_start(l, doc))}</td></tr>"
         for l in doc["loads"])
     s = doc["settings"]
-    if s.get("strategy", "trials") == "converged":
-        search = (f"up to {s['trials']} CMA-ES restarts per load in the quadriceps' 12 parameters (population growing "
-                  f"{s['restart_population_growth']:g}x per restart, stopped when two acceptable ones agree within "
-                  f"{100 * s['restart_agreement']:g} %), then a refinement in all 13 muscles; each run stops when its "
-                  f"best improves by less than {100 * s['stall_tolerance']:g} % in {s['stall_generations']} generations")
-    else:
-        search = (f"{s['trials']} trial(s) per load, {'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'}")
+    search = describe_search(s)
     order = doc.get("continuation", {}).get("order_W")
     visited = (f"<p>Continuation: the loads were visited in the order {', '.join(f'{w:g}' for w in order)} W (first where "
                f"the typical set scores best); each start is the best at its load of the typical set, the winners "

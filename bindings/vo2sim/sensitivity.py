@@ -48,7 +48,7 @@ from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict
 from .task import QUADRICEPS
 
 __all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "economy_search", "find_extremes",
-           "model_variant", "quadriceps_options", "run_sensitivity"]
+           "model_variant", "moment_capacity", "quadriceps_options", "run_sensitivity"]
 
 SENSITIVITY_LOADS_W = (0.0, 11.0, 23.5)
 SENSITIVITY_FORMAT = "vo2sim.sensitivity"
@@ -159,7 +159,8 @@ def _max_isometric(core, lmt: float) -> Tuple[float, float]:
     return o["tendon_force_N"], o["metabolic_rate_W"]
 
 
-def _curves(model_json: str, code: str, config: Dict[str, float], angle_step_deg: float) -> Optional[dict]:
+def _curves(model_json: str, code: str, config: Dict[str, float], angle_step_deg: float,
+            angles_deg: Optional[np.ndarray] = None) -> Optional[dict]:
     """One muscle in one configuration: its knee moment (N m) and metabolic rate (W) at maximal
     excitation, isometric at each knee angle of the task's range; None if the muscle cannot hold
     the task's lengths passively (its passive fascicle would leave the model's valid range
@@ -173,7 +174,8 @@ def _curves(model_json: str, code: str, config: Dict[str, float], angle_step_deg
         # an Lmax above 2 L0): no such leg, so not a candidate either.
         return None
     task = variant.task
-    angles = np.arange(task["knee_angle_min_deg"], task["knee_angle_max_deg"] + 1e-9, angle_step_deg)
+    angles = (np.arange(task["knee_angle_min_deg"], task["knee_angle_max_deg"] + 1e-9, angle_step_deg)
+              if angles_deg is None else np.asarray(angles_deg, dtype=float))
     leg = Leg(variant)
     q = to_knee_angle_rad(angles)
     lmt = leg.kinematics.calc_path_lengths(code, q)
@@ -240,6 +242,46 @@ def economy_search(model_json: Optional[str] = None, angle_step_deg: float = 5.0
                          "moments of VL VI VM RF, divided by the mean of their summed metabolic rates, all at full "
                          "excitation")
     return out
+
+
+def moment_capacity(model_json: str, loads_W: Sequence[float]) -> Optional[dict]:
+    """Can this leg make the target motion at all? At every sample of the target cycle where the
+    knee extends (the quadriceps shorten), the quadriceps' summed knee moment fully excited and
+    isometric at that angle (the economy's curves: an upper bound on what they give while
+    shortening, since shortening lowers a fibre's force) against the net knee moment the target
+    motion needs there at each load (inverse dynamics, vo2sim.Leg). Where the need exceeds that
+    bound, no excitation can follow the target. Per load: the peak need, the largest ratio of
+    need to capacity and its angle, and the share of the cycle (and the angles) where the need
+    exceeds the capacity. None when a muscle cannot hold the task's lengths."""
+    from .leg import Leg
+    model = _core.KneeModel.parse(model_json, "<capacity>")
+    leg = Leg(model)
+    cycles = [leg.inverse_dynamics(float(load)) for load in loads_W]
+    # The same target motion at every load; its samples are t = 0..T, the last repeating the first.
+    extending = cycles[0].knee_speed_deg_s[:-1] > 0
+    angles = cycles[0].knee_angle_deg[:-1][extending]
+    capacity = np.zeros(angles.size)
+    for code in QUADRICEPS:
+        p = model.muscle_parameters(code)
+        c = _curves(model_json, code, {"L0_m": p.L0_m, "tendon_slack_length_m": p.tendon_slack_length_m,
+                                       "slow_fraction": p.slow_fraction}, 0.0, angles_deg=angles)
+        if c is None:
+            return None
+        capacity += c["moment_Nm"]
+    out = []
+    for load, inv in zip(loads_W, cycles):
+        need = inv.moment_Nm[:-1][extending]
+        ratio = need / np.maximum(capacity, 1e-12)
+        short = need > capacity
+        k = int(np.argmax(ratio))
+        out.append({"load_W": float(load), "peak_required_Nm": float(np.max(inv.moment_Nm)),
+                    "largest_required_to_capacity": float(ratio[k]), "at_knee_angle_deg": float(angles[k]),
+                    "short_fraction_of_cycle": float(np.sum(short) / extending.size),
+                    "short_knee_angles_deg": [float(angles[short].min()), float(angles[short].max())] if short.any() else None})
+    order = np.argsort(angles)
+    return {"definition": "the quadriceps' summed maximal isometric knee moment (full excitation) against the net knee "
+                          "moment of the target motion (inverse dynamics), where the knee extends",
+            "knee_angle_deg": angles[order].tolist(), "capacity_Nm": capacity[order].tolist(), "loads": out}
 
 
 # -- the pipeline ------------------------------------------------------------------------------------
@@ -336,9 +378,11 @@ def _summary(settings: PredictSettings, cases: Sequence[Case], results: Dict[str
     out = []
     for case in cases:
         loads = []
+        capacity = moment_capacity(_case_model(case, base_json, economy), settings.loads_W)
         if "failed" in results[case.name]:
             out.append({"name": case.name, "parameter": case.parameter, "value": case.value,
                         "description": case.description, "failed": results[case.name]["failed"],
+                        "moment_capacity": capacity,
                         "loads": [{"load_W": P, "acceptable": False, "metabolic_rate_W": None,
                                    "vo2_knee_extensors_L_min": None, "vo2_pulmonary_rise_L_min": None,
                                    "movement_error_deg2s": None, "vo2_knee_extensors_change_percent": None,
@@ -354,7 +398,7 @@ def _summary(settings: PredictSettings, cases: Sequence[Case], results: Dict[str
                 "vo2_knee_extensors_change_percent": 100 * (l["vo2_knee_extensors_L_min"] / n["vo2_knee_extensors_L_min"] - 1),
                 "vo2_pulmonary_rise_change_percent": 100 * (l["vo2_pulmonary_rise_L_min"] / n["vo2_pulmonary_rise_L_min"] - 1)})
         entry = {"name": case.name, "parameter": case.parameter, "value": case.value, "description": case.description,
-                 "loads": loads}
+                 "loads": loads, "moment_capacity": capacity}
         if case.parameter == "quadriceps":
             which = "least" if case.name.startswith("least") else "most"
             entry["configuration"] = economy[which]["configuration"]

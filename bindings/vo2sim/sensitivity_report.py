@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .optimize.common import write_text_atomically  # noqa: E402
-from .report import _png, html_page, image_sections, plot_measured_thigh_vo2  # noqa: E402
+from .report import _png, describe_search, html_page, image_sections, plot_measured_thigh_vo2  # noqa: E402
 
 __all__ = ["write_sensitivity_report"]
 
@@ -64,6 +64,15 @@ def _economy_figure(doc: dict) -> str:
     return _png(fig)
 
 
+def _capacity_row(case: dict) -> str:
+    cells = []
+    for l in case["moment_capacity"]["loads"]:
+        short = l["short_knee_angles_deg"]
+        where = f"{short[0]:.0f}-{short[1]:.0f} deg" if short else "none"
+        cells.append(f"<td>{l['largest_required_to_capacity']:.2f} ({l['at_knee_angle_deg']:.0f} deg); {where}</td>")
+    return f"<tr><td style='text-align:left'>{html.escape(case['name'])}</td>{''.join(cells)}</tr>"
+
+
 def write_sensitivity_report(doc: dict, out_dir: str) -> str:
     """out_dir/sensitivity.html, atomically; its path."""
     imgs = [("VO2 against the upper limit of the knee range", _upper_limit_figure(doc)),
@@ -89,16 +98,24 @@ def write_sensitivity_report(doc: dict, out_dir: str) -> str:
         + html.escape("; ".join(f"{m}: L0 {v['L0_m'] * 100:.2f} cm, tendon {v['tendon_slack_length_m'] * 100:.2f} cm, "
                                 f"{v['slow_fraction'] * 100:.0f} % slow" for m, v in eco[k]["configuration"].items()))
         + "</td></tr>" for k in ("least", "nominal", "most") if k in eco)
+    cap_rows = "".join(_capacity_row(c) for c in doc["cases"] if c.get("moment_capacity"))
     s = doc["settings"]
     page = html_page("vo2sim sensitivity analysis", f"""<h1>vo2sim: sensitivity of the predicted VO2</h1>
 <p>vo2sim {html.escape(doc['vo2sim_version'])}; every case re-optimized ({html.escape(s['optimizer'])},
-{s['trials']} trial(s) per load, {s['max_generations']} generations) with the nominal case's seeds; knee-extensor VO2
+{html.escape(describe_search(s))}) with the nominal case's seeds; knee-extensor VO2
 and its change from nominal (n.a.: kinematics not acceptable at this budget). Wall time {doc['wall_time_s'] / 60:.1f} min.</p>
 <table><tr><th>case</th><th>change</th>{head}</tr>{rows}</table>
 <h2>Quadriceps economy at maximal excitation (within the study's Table 2 ranges)</h2>
 <p>{html.escape(eco.get('definition', ''))}; {eco.get('combinations_searched', 0)} combinations searched.</p>
 <table><tr><th>configuration</th><th>capacity (N m)</th><th>cost (W)</th><th>economy (N m/W)</th><th>parameters</th></tr>
 {eco_rows}</table>
+<h2>Can the leg make the movement? Need against capacity</h2>
+<p>Per case and load: the largest ratio, while the knee extends, of the net knee moment the target motion needs
+(inverse dynamics) to the quadriceps' summed maximal isometric moment at that angle (full excitation; shortening
+only lowers it), and the knee angles where the need exceeds it. Above 1, no excitation can follow the target
+there.</p>
+<table><tr><th>case</th>{"".join(f"<th>{P:g} W: need / capacity (at angle); angles short</th>" for P in loads)}</tr>
+{cap_rows}</table>
 {image_sections(imgs)}""")
     path = os.path.join(out_dir, "sensitivity.html")
     write_text_atomically(path, page)

@@ -240,3 +240,35 @@ def test_a_run_killed_with_sigkill_inside_a_case_resumes_to_the_same_result(tmp_
     ta, tb = (json.loads((d / "cases" / "knee_max_160" / "results.json").read_text())["loads"][0]["trials"][0]
               for d in (cut, whole))
     assert ta["best_cost_per_generation"] == tb["best_cost_per_generation"] and ta["parameters"] == tb["parameters"]
+
+
+def test_the_least_economical_leg_lacks_the_moment_the_target_motion_needs_near_full_extension():
+    """moment_capacity against independent paths: at the angle where the least economical leg
+    is reported shortest at 11 W, each quadriceps muscle fully excited from rest for 4 s at that
+    angle's fixed path length (MuscleExperiment) times its moment arm, summed, is the capacity,
+    and the inverse dynamics' need there exceeds it; the nominal leg never lacks it, even at 47 W."""
+    from vo2sim.leg import Leg, to_knee_angle_rad
+    from vo2sim.sensitivity import economy_search, model_variant, moment_capacity
+    base = _core.builtin_data_file("knee/tsianos2016_knee.json")
+    nominal = moment_capacity(base, (0.0, 47.0))
+    assert all(l["largest_required_to_capacity"] < 1 and l["short_knee_angles_deg"] is None for l in nominal["loads"])
+    least = model_variant(base, quadriceps=economy_search(base)["least"]["configuration"])
+    cap = moment_capacity(least, (11.0,))
+    worst = cap["loads"][0]
+    assert worst["largest_required_to_capacity"] > 1 and worst["short_fraction_of_cycle"] > 0.05
+    angle = worst["at_knee_angle_deg"]
+    model = _core.KneeModel.parse(least, "least")
+    leg = Leg(model)
+    q = to_knee_angle_rad(np.array([angle]))
+    tight = _core.IntegratorSettings(relative_tolerance=1e-9, absolute_tolerance=1e-11)
+    capacity = 0.0
+    for code in ("VL", "VI", "VM", "RF"):
+        lmt = float(leg.kinematics.calc_path_lengths(code, q)[0])
+        r = float(leg.kinematics.calc_moment_arms(code, q)[0])
+        d = _core.MuscleExperiment(_core.Tsianos2012Muscle(model.muscle_parameters(code)), _core.Excitation.constant(1.0),
+                                   _core.LengthTrajectory.constant(lmt)).simulate(4.0, 0.01, tight)
+        capacity += d["tendon_force_N"][-1] * r
+    inv = leg.inverse_dynamics(11.0)
+    k = next(i for i in range(len(inv.time_s)) if inv.knee_speed_deg_s[i] > 0 and inv.knee_angle_deg[i] == angle)
+    assert inv.moment_Nm[k] > capacity
+    assert inv.moment_Nm[k] / max(capacity, 1e-12) == pytest.approx(worst["largest_required_to_capacity"], rel=1e-3)
