@@ -90,8 +90,8 @@ def main():
                 coordinates[cname] = {"range_rad": c["range"], "source": src}
     coordinates["knee_angle_r"]["free"] = True
     posture = {
-        "hip_flexion_deg": {"value": 70.0, "source": "TM16: hip flexion fixed at 70 deg (study_protocol.md section 1)"},
-        "thigh_elevation_deg": {"value": 0.0, "source": "TM16: at 90 deg the shank hangs nearly vertical: thigh about horizontal (study_protocol.md section 1)"},
+        "hip_flexion_deg": {"value": 70.0, "source": "TM16: hip flexion fixed at 70 deg"},
+        "thigh_elevation_deg": {"value": 0.0, "source": "TM16: at 90 deg the shank hangs nearly vertical: thigh about horizontal"},
         "fixed_coordinates_rad": {name: {"value": 0.0, "source": "TM16: all other joints at their neutral angles"}
                                   for name in coordinates if name not in ("knee_angle_r", "hip_flexion_r")},
     }
@@ -127,7 +127,7 @@ def main():
             "OSIM": "OpenSim gait2392_thelen2003muscle.osim, opensim-org/opensim-models @ 20a888b9 "
                     "(Models/Gait2392_Simbody), CC BY 3.0; Delp et al. 1990 IEEE TBME 37:757; planar knee of "
                     "Yamaguchi & Zajac 1989 J Biomech 22:1",
-            "TM16": "Tsianos & MacFadden 2016, PLoS Comput Biol 12(6):e1004911 (study_protocol.md)",
+            "TM16": "Tsianos & MacFadden 2016, PLoS Comput Biol 12(6):e1004911, Methods",
             "TM16-T1": "Tsianos & MacFadden 2016 Table 1 (Delp 1990 values), models/muscles/tsianos2016_table1_source.json",
             "TM16-FIB": "Tsianos & MacFadden 2016: all muscles 50 % slow-twitch by volume",
             "VM-RULE": "Virtual Muscle 4.0.1 manual p.54: Lmax from the maximal anatomical path length",

@@ -181,8 +181,8 @@ def build(name, target="cycling", peak_efficiency=None):
         "sources": {
             "DERIVED": src,
             "TABLE": "models/energetics/human_energetics_literature.csv rows " + ", ".join(used),
-            "SPEC-REC": "muscle_model.md section 5.5: PCr resynthesis time constant about 30 s (used only with the lag option)",
-            "SPEC-LEN": "muscle_model.md section 5.4: lengthening floor of one third of the isometric cross-bridge rate (option)",
+            "SPEC-REC": "vo2sim's choice (docs/muscle_model.md, 'Energetics'): PCr resynthesis time constant about 30 s (used only with the lag option)",
+            "SPEC-LEN": "vo2sim's choice (docs/muscle_model.md, 'Energetics'): lengthening floor of one third of the isometric cross-bridge rate (option)",
             "WANG2010": "Wang Z. et al. (2010) Am J Clin Nutr 92:1369: skeletal muscle 13 kcal/kg/day = 0.63 W/kg (option)",
         },
         "velocity_normalization": {"value": "L0_per_s", "fixed": True,

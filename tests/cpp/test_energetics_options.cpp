@@ -1,6 +1,6 @@
-// The documented energetics choices (muscle_model.md, "Documented choices"), each checked where
-// it differs from the default, against values computed here from the published formulas and
-// the transcribed coefficients (muscle_model.md sections 5.3-5.7).
+// The documented energetics choices (docs/muscle_model.md, "Documented choices"), each checked
+// where it differs from the default, against values computed here from the published formulas
+// and the transcribed coefficients (docs/muscle_model.md, "Energetics").
 #include <gtest/gtest.h>
 
 #include <vo2sim/MuscleExperiment.h>
@@ -12,7 +12,8 @@ using namespace vo2sim;
 using E = Tsianos2012Energetics;
 
 namespace {
-// Transcribed coefficients (section 5.7) and human VM 4.0.1 activation constants.
+// Transcribed coefficients (HBPNeurorobotics/mouse_locomotion fiber.py @ 1acff0a) and human
+// VM 4.0.1 activation constants.
 const double e1[2] = {-76.6, 145}, e2[2] = {-792, -3322}, e3[2] = {124, 1530}, e4[2] = {0.72, 1.45};
 const double a = 0.33, r[2] = {1.5, 1.0}, nf0 = 2.11, nf1[2] = {5.0, 3.31}, af = 0.56;
 double einit(int i, double v) { return (e1[i] * v * v + e2[i] * v + e3[i]) / (e4[i] - v); }
@@ -42,7 +43,8 @@ Tsianos2012Muscle::Outputs steady(const Tsianos2012Muscle& m, double L, double V
 }  // namespace
 
 TEST(EnergeticsOptions, ActivationScalingAtShortLength) {
-    // At L = 0.8 activation depends strongly on length (section 9: Af(1, 0.8) = 0.113 vs 0.505),
+    // At L = 0.8 activation depends strongly on length (Af(1, 0.8) = 0.113 vs 0.505 at L = 1;
+    // docs/muscle_model.md, "Numeric checks"),
     // so the three scalings differ. Steady state at U = 1: f_eff = fmax = 2, Y = 1, S = 1 (slow).
     const double L = 0.8;
     for (auto [scaling, expectedAf] : {std::pair<E::ActivationScaling, double>{E::ActivationScaling::AfAtOptimalLength, refAf(0, 2.0, 1.0)},

@@ -18,7 +18,7 @@
 using namespace vo2sim;
 
 namespace {
-// Published VM 4.0.1 human tissue constants (muscle_model.md section 3.2).
+// Published VM 4.0.1 human tissue constants (human_fiber_types.mat; VM 4.0.1 manual p.48).
 const double c1 = 23, k1 = 0.046, Lr1 = 1.17, eta = 0.01, cT = 27.8, kT = 0.0047, LrT = 0.964;
 
 double softplusIntegral(double a, double b, double k, double shift) {

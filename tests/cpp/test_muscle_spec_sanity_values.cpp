@@ -1,10 +1,11 @@
-// The numeric sanity checks of the muscle spec (muscle_model.md section 9) and the lumped vs
-// discrete table of section 4.3.3, reproduced from the model.
+// The numeric sanity checks of the reconstructed muscle model (docs/muscle_model.md, "Numeric
+// checks") and the lumped vs discrete table (docs/muscle_model.md, "Recruitment"), reproduced
+// from the model.
 //
 // Each expectation is computed here from the published formula with the published parameter
 // values typed into this file (independently of models/ and of the library), and is also
-// compared with the value the spec prints, at the spec's rounding. The energy checks use the
-// transcribed coefficient set (the spec's), not the human default.
+// compared with the value worked out by hand when the model was reconstructed, at that value's
+// rounding. The energy checks use the transcribed coefficient set, not the human default.
 #include <gtest/gtest.h>
 
 #include <vo2sim/Tsianos2012Muscle.h>
@@ -16,7 +17,8 @@ using namespace vo2sim;
 
 namespace {
 
-// Published human VM 4.0.1 values (muscle_model.md section 3.3, human_fiber_types.mat).
+// Published human VM 4.0.1 values (human_fiber_types.mat, migparra73/bme504Proj @ ed6ff43;
+// docs/muscle_model.md, "Parameter values").
 struct Published {
     double omega, beta, rho, Vmax, cV0, cV1, aV0, aV1, aV2, bV, af, nf0, nf1;
 };
@@ -37,7 +39,8 @@ double refAf(const Published& p, double f, double L, double YS) {
 // Series elastic element cT kT ln(exp((L - LrT)/kT) + 1), cT 27.8, kT 0.0047, LrT 0.964.
 double refFSE(double L) { return 27.8 * 0.0047 * std::log(std::exp((L - 0.964) / 0.0047) + 1); }
 
-// Transcribed energetics (section 5.7).
+// Transcribed energetics (HBPNeurorobotics/mouse_locomotion fiber.py @ 1acff0a;
+// models/energetics/tsianos2012_transcribed.json).
 struct PublishedEnergy { double e1, e2, e3, e4, a, r; };
 const PublishedEnergy kSlowE{-76.6, -792, 124, 0.72, 0.33, 1.5};
 const PublishedEnergy kFastE{145, -3322, 1530, 1.45, 0.33, 1.0};
@@ -46,7 +49,7 @@ double refEinit(const PublishedEnergy& e, double V) {
 }
 
 // Check a value against the published (rounded) number: |x - printed| <= half a unit of the
-// last printed digit, plus a small allowance for the spec's own intermediate rounding.
+// last printed digit, plus a small allowance for the hand calculation's intermediate rounding.
 void expectPrinted(double x, double printed, double lastDigit, const char* what) {
     EXPECT_NEAR(x, printed, 0.5 * lastDigit + 1e-12) << what;
 }
@@ -116,7 +119,8 @@ TEST(MuscleSpecSection9, ForceVelocity) {
         EXPECT_NEAR(fastType().calcForceVelocity(Vf[k], 1.0), refFV(kFast, Vf[k], 1.0), 1e-12);
         expectPrinted(fastType().calcForceVelocity(Vf[k], 1.0), fast[k], 0.001, "fast FV");
     }
-    // V0.5 is where FV = 0.5 (section 3.3): only cV0 = -5.70 gives the database's -1.67.
+    // V0.5 is where FV = 0.5 (docs/muscle_model.md, "Parameter values"): only cV0 = -5.70 gives
+    // the database's -1.67.
     EXPECT_NEAR(fastType().calcForceVelocity(fastType().V05, 1.0), 0.5, 0.002);
 }
 
@@ -148,7 +152,8 @@ TEST(MuscleSpecSection9, TetanicIsometricForceAtL0) {
 }
 
 TEST(MuscleSpecSection433, LumpedVsDiscreteTable) {
-    // Section 4.3.3 table: steady isometric L = 1, Ur = 0.8, Fpcsa,S = 0.5, 200 units per type.
+    // The lumped vs discrete table (docs/muscle_model.md, "Recruitment"): steady isometric L = 1,
+    // Ur = 0.8, Fpcsa,S = 0.5, 200 units per type.
     const double U[] = {0.05, 0.2, 0.4, 0.6, 0.8, 1.0};
     const double discrete[] = {0.0104, 0.0635, 0.1965, 0.4109, 0.7194, 0.9451};
     const double lumped[] = {0.0080, 0.0596, 0.1864, 0.4058, 0.7211, 0.9596};
@@ -157,9 +162,10 @@ TEST(MuscleSpecSection433, LumpedVsDiscreteTable) {
     o.unitsPerFiberType = 200;
     const Tsianos2012Muscle md(vastusLike(), o), ml(vastusLike());
     for (int k = 0; k < 6; ++k) {
-        // The spec's calculation is its own; agreement to 1 % (or 2e-4 F0) is required. With 200
-        // units every tabulated U is exactly some unit's threshold (0.05 = Ur x 0.5 x 25/200, ...);
-        // the table does not count that unit yet, so the discrete pool is compared just below U.
+        // The hand calculation is independent of this code; agreement to 1 % (or 2e-4 F0) is
+        // required. With 200 units every tabulated U is exactly some unit's threshold (0.05 = Ur x
+        // 0.5 x 25/200, ...); the table does not count that unit yet, so the discrete pool is
+        // compared just below U.
         EXPECT_NEAR(md.calcSteadyIsometricForce(U[k] - 1e-9, 1.0), discrete[k],
                     std::max(2e-4, 0.01 * discrete[k])) << "discrete at U = " << U[k];
         EXPECT_NEAR(ml.calcSteadyIsometricForce(U[k], 1.0), lumped[k],
@@ -184,7 +190,7 @@ TEST(MuscleSpecSection433, LumpedWeightingExamples) {
 namespace {
 // Rates per kg of one fiber type at L = L0, velocity V (L0/s), from a muscle of only that
 // type (one natural-discrete unit holding all of its cross-section, so its weight is exactly 1)
-// with the unit firing so fast that Af = 1: the "full activation" of section 9.
+// with the unit firing so fast that Af = 1: the "full activation" of the numeric checks.
 struct PerKg { double act, xb, rec, total, power; };
 PerKg fullActivationRates(double slowFraction, double V, double firing = 40.0) {
     MuscleParameters p = vastusLike();

@@ -33,7 +33,8 @@ def test_isometric_returns_numpy_dataclass_and_summary():
     terms = s["activation_W"] + s["cross_bridge_W"] + s["recovery_W"] + s["basal_W"]
     assert s["metabolic_rate_W"] == pytest.approx(terms, rel=1e-12)
     assert run.muscle["energetics"] == "tsianos2012_human"
-    # ~1.2 kW/kg for a fully excited 50/50 muscle with the transcribed coefficients (section 9).
+    # ~1.2 kW/kg for a fully excited 50/50 muscle with the transcribed coefficients
+    # (docs/muscle_model.md, "Numeric checks").
     t = vo2sim.Muscle.from_table("VL", energetics="tsianos2012_transcribed").isometric(excitation=1.0, duration_s=1.5)
     assert t.summary()["specific_metabolic_rate_W_per_kg"] == pytest.approx(1200, rel=0.05)
 
@@ -45,7 +46,8 @@ def test_isovelocity_shortening_force_follows_force_velocity():
     assert s["reached_target_length"]
     # Fascicle shortens at about the imposed speed once the force is steady.
     assert s["fascicle_velocity_L0_per_s"] == pytest.approx(-1.0, abs=0.15)
-    # Independent check: at V = -1 L0/s, FV is 0.500 (slow) and 0.645 (fast) (section 9).
+    # Independent check: at V = -1 L0/s, FV is 0.500 (slow) and 0.645 (fast)
+    # (docs/muscle_model.md, "Numeric checks").
     expected = iso * (0.5 * 0.500 + 0.5 * 0.645) / 1.0
     assert s["force_F0"] == pytest.approx(expected, rel=0.12)
     assert s["mechanical_power_W"] > 0 and 0 < s["initial_efficiency"] < 0.642  # the set's peak (0.641)
@@ -61,7 +63,7 @@ def test_workloop_summary_energy_terms_add_up():
 
 def test_workloop_recovery_follows_the_published_ratios():
     # Instantaneous recovery: E = (1 + r_S) E_init,S + (1 + r_F) E_init,F with r_S = 1.5 and
-    # r_F = 1.0 (the transcribed set, muscle_model.md section 5.7).
+    # r_F = 1.0 (the transcribed set: HBPNeurorobotics/mouse_locomotion fiber.py @ 1acff0a).
     run = vo2sim.Muscle.from_table("VL", energetics="tsianos2012_transcribed").workloop(cycles=2)
     E = run.metabolic_energy_J[-1]
     assert E == pytest.approx(2.5 * run.initial_energy_slow_J[-1] + 2.0 * run.initial_energy_fast_J[-1], rel=1e-6)

@@ -5,8 +5,8 @@ The baseline of ``vo2sim bench`` (opensim_ratio). OpenSim bundles its own Simbod
 script runs in its own process, started by path (``python .../opensim_knee_forward.py``), and
 must never be imported together with vo2sim: importing it raises ImportError.
 
-Setup (as in "performance_anchor_forward_sim" of
-shared/reference/knee_model_delp1990.json):
+Setup (the OpenSim side of the comparison in docs/benchmarks.md, "The 13-muscle knee task:
+`vo2sim bench`"):
 
 * gait2392_thelen2003muscle.osim with every force removed except the 13 right
   knee muscles (Thelen2003Muscle);

@@ -39,7 +39,8 @@ namespace vo2sim {
  * ## What is measured (Result)
  * - Movement error of cycle k: integral over the cycle of (theta - theta_d)^2 dt (deg^2 s), with
  *   theta the study knee angle and theta_d(t) = (lo + hi)/2 - (hi - lo)/2 cos(2 pi t / T), the
- *   target sinusoid between the task's limits (study_protocol.md section 1).
+ *   target sinusoid between the task's limits (Tsianos & MacFadden 2016, PLoS Comput Biol
+ *   12:e1004911, Methods).
  * - Over the averaging cycle (by default the last): mean metabolic rate (W) in total, per muscle
  *   and per term (activation, cross-bridge, ATP/PCr recovery; Tsianos 2012), the work each
  *   musculotendon unit does on the leg, and the power the ergometer absorbs. All are integrated

@@ -19,7 +19,7 @@ namespace vo2sim {
  * - maximal fascicle length Lmax (in L0), which places the passive parallel element: given
  *   directly, or from the maximal anatomical path length by Virtual Muscle's rule
  *   Lmax = (Lpath,max - L0T L_SE*)/L0, where L_SE* is the tendon length carrying the PE1 force
- *   at L = Lmax (muscle_model.md section 3.1). */
+ *   at L = Lmax (VM 4.0 S-function, mdlInitializeConditions; docs/muscle_model.md, "Force"). */
 struct MuscleParameters {
     /// A parameter set with every default filled in and F0, L0, slack unset (NaN).
     MuscleParameters();

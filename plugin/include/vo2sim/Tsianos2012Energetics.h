@@ -2,7 +2,8 @@
 /** @file
  * The energetics of Tsianos, Rustin & Loeb (2012): metabolic energy rate of each fiber type split
  * into activation (ion pumping), cross-bridge cycling (actomyosin ATPase) and ATP/PCr recovery.
- * Equations as reconstructed in muscle_model.md section 5; coefficients from a data file. */
+ * Equations as reconstructed from the only public implementation (HBPNeurorobotics/mouse_locomotion,
+ * fiber.py @ 1acff0a; docs/muscle_model.md, "Energetics"); coefficients from a data file. */
 #include <array>
 #include <string>
 #include <vector>
@@ -38,20 +39,20 @@ public:
         V05,                 ///< v = V / |V0.5| of the fiber type
         Vmax                 ///< v = V / |Vmax| of the fiber type
     };
-    /// What the activation energy scales with (muscle_model.md section 5.3).
+    /// What the activation energy scales with (docs/muscle_model.md, "Energetics").
     enum class ActivationScaling {
         AfAtOptimalLength,  ///< Af evaluated at the current f_eff, Y, S but L = 1 (default):
                             ///< ion pumping depends on activation, not on filament overlap
         AfAtCurrentLength,  ///< Af at the actual fascicle length
         FiringRate          ///< f_eff / fmax: Ca2+ released per pulse times pulse rate
     };
-    /// Cross-bridge energy while lengthening (muscle_model.md section 5.4).
+    /// Cross-bridge energy while lengthening (docs/muscle_model.md, "Energetics").
     enum class LengtheningModel {
         FromCoefficientSet,  ///< the model the coefficient set declares (default)
         LinearClamped,       ///< linear continuation, clamped at 0
         LinearWithFloor      ///< linear continuation, floored at a fraction of the isometric rate
     };
-    /// Time course of recovery energy (muscle_model.md section 5.5).
+    /// Time course of recovery energy (docs/muscle_model.md, "Energetics").
     enum class Recovery {
         Instantaneous,  ///< E_rec = r E_init at every instant: steady-state average (default)
         FirstOrderLag   ///< dE_rec/dt = (r E_init - E_rec)/tau_rec (extra states)

@@ -3,7 +3,9 @@
  * The "new lumped" recruitment model of Tsianos, Rustin & Loeb (2012): one lumped motor unit per
  * fiber type whose recruited cross-section and frequency-distribution weight follow an effective
  * excitation U_eff, reproducing a pool of naturally recruited motor units at a fraction of the
- * cost. Reconstructed from A. Nagamori's re-implementation; see muscle_model.md section 4.3.3. */
+ * cost. Reconstructed from A. Nagamori's re-implementation (anagamori/Afferented-Muscle-Development,
+ * muscleModel_Tsianos.m @ 2be89809), with the capped recruited fraction; see docs/muscle_model.md,
+ * "Recruitment". */
 #include <array>
 #include <string>
 #include <vector>

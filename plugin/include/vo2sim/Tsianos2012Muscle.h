@@ -21,7 +21,7 @@ namespace vo2sim {
  * a caller-owned array `y` (or, inside Simbody, in the SimTK::State), so one muscle serves any
  * number of threads.
  *
- * ## Force (Virtual Muscle 4; muscle_model.md section 4)
+ * ## Force (Virtual Muscle 4; docs/muscle_model.md, "Force")
  * Excitation U (0..1) recruits motor units and sets their firing envelope
  * f_env = fmin + (fmax - fmin)(U - U_th)/(1 - U_th) for U >= U_th (f0.5 units). Two first-order
  * filters give f_int and f_eff (time constant T_f, rise/fall branches); activation
@@ -40,7 +40,7 @@ namespace vo2sim {
  *   slow units first; each unit has its own f_int, f_eff (and S for fast units). The yield state
  *   depends only on V and is therefore exactly shared by the units of a type.
  *
- * ## Energetics (Tsianos 2012; muscle_model.md section 5), per fiber type i, in W
+ * ## Energetics (Tsianos 2012; docs/muscle_model.md, "Energetics"), per fiber type i, in W
  *     E_a,i  = M R_i A_i e_a,tet,i                 activation (A_i = Af at L = 1 by default)
  *     E_xb,i = M R_i Af_i FL_i(L) e_xb,tet,i(v)     cross-bridge cycling (v = V / V_ref)
  *     E_rec,i = r_i (E_a,i + E_xb,i)                ATP/PCr recovery (or first-order lagged)
