@@ -9,6 +9,7 @@
 
 #include "test_util.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -44,11 +45,9 @@ TEST(JsonReader, DeepNestingIsRefusedAtTheDepthLimitNotByTheStack) {
     for (const char* open : {"[", "{\"a\":"}) {
         std::string deep;
         for (int i = 0; i < 50000; ++i) deep += open;
-        double s = 0;
-        const std::string what = errorOf(deep, &s);
+        const std::string what = errorOf(deep);
         expectContains(what, "nested deeper than the 64 levels");
         expectContains(what, "hostile.json:1:");
-        EXPECT_LT(s, 1.0);
     }
     // 64 levels are read (and then refused as a model, for lacking its keys).
     std::string ok = std::string(63, '[') + std::string(63, ']');
@@ -56,14 +55,26 @@ TEST(JsonReader, DeepNestingIsRefusedAtTheDepthLimitNotByTheStack) {
 }
 
 TEST(JsonReader, ManyKeysAreReadAndADuplicateFoundInLinearTime) {
-    // 200,000 keys took 41 s with the pairwise duplicate check.
-    std::string many = "{";
-    for (int i = 0; i < 200000; ++i) many += "\"k" + std::to_string(i) + "\": 0,\n";
-    double s = 0;
-    expectContains(errorOf(many + "\"k17\": 1}", &s), "hostile.json:200001: malformed JSON: duplicate key \"k17\"");
-    EXPECT_LT(s, 5.0);
-    expectContains(errorOf(many + "\"last\": 1}", &s), "missing key \"format\"");
-    EXPECT_LT(s, 5.0);
+    // The pairwise duplicate check took 41 s for 200,000 keys. Not a wall-clock limit (the
+    // machines are shared): the growth, measured in this process. Ten times the keys must cost
+    // about ten times the time, not a hundred (the fastest of three runs of each, interleaved).
+    auto keys = [](int n, const std::string& last) {
+        std::string text = "{";
+        for (int i = 0; i < n; ++i) text += "\"k" + std::to_string(i) + "\": 0,\n";
+        return text + last + "}";
+    };
+    const std::string small = keys(20000, "\"k17\": 1"), large = keys(200000, "\"k17\": 1");
+    double fastest[2] = {1e300, 1e300};
+    for (int repeat = 0; repeat < 3; ++repeat) {
+        double s = 0;
+        expectContains(errorOf(small, &s), "hostile.json:20001: malformed JSON: duplicate key \"k17\"");
+        fastest[0] = std::min(fastest[0], s);
+        expectContains(errorOf(large, &s), "hostile.json:200001: malformed JSON: duplicate key \"k17\"");
+        fastest[1] = std::min(fastest[1], s);
+    }
+    EXPECT_LT(fastest[1] / fastest[0], 30.0) << "20,000 keys " << fastest[0] << " s, 200,000 keys " << fastest[1] << " s";
+    // Without the duplicate, every key is read and the file refused for what it lacks.
+    expectContains(errorOf(keys(200000, "\"last\": 1")), "missing key \"format\"");
 }
 
 TEST(JsonReader, ALeadingByteOrderMarkIsReadAnyOtherRefused) {
