@@ -6,7 +6,8 @@ import sys
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-SHARED = ROOT.parent / "shared" / "reference"
+#: The committed reference numbers (tests/data/README.md says where each comes from).
+DATA = ROOT / "tests" / "data"
 
 
 def run_cli(*args, check=False):
@@ -21,15 +22,6 @@ def run_cli(*args, check=False):
 @pytest.fixture
 def cli():
     return run_cli
-
-
-def require_shared(*relative):
-    """Skip with a clear message when the read-only reference material is absent."""
-    paths = [SHARED.joinpath(*r.split("/")) for r in relative]
-    missing = [str(p) for p in paths if not p.exists()]
-    if missing:
-        pytest.skip("needs the read-only reference material in ../shared (not present: " + ", ".join(missing) + ")")
-    return paths if len(paths) > 1 else paths[0]
 
 
 def missing_tool(reason: str):
@@ -47,6 +39,26 @@ def require_opensim():
     if proc.returncode != 0:
         last = (proc.stderr.strip().splitlines() or [""])[-1]
         missing_tool("OpenSim 4.6 is not importable in this Python (pip install opensim==4.6): " + last)
+
+
+def data_json(name: str) -> dict:
+    """A committed reference document of tests/data."""
+    import json
+    return json.loads((DATA / name).read_text())
+
+
+def opensim_reading(osim_path, knee: bool = False) -> dict:
+    """``osim_path`` as OpenSim 4.6 reads it, in the terms of vo2sim's importer (the worker of
+    scripts/make_test_reference_data.py, in its own process: OpenSim is never imported beside
+    vo2sim); with ``knee``, gait2392's right leg, its composite shank + foot and knee paths.
+    A missing OpenSim is a missing tool (require_opensim)."""
+    import json
+    require_opensim()
+    proc = subprocess.run([sys.executable, str(ROOT / "scripts" / "make_test_reference_data.py"), "--opensim-worker",
+                           str(osim_path), *(["--knee"] if knee else [])], capture_output=True, text=True, timeout=300)
+    if proc.returncode != 0:
+        raise AssertionError(f"OpenSim could not read {osim_path}:\n{proc.stderr[-3000:]}")
+    return json.loads(proc.stdout)
 
 
 def kill_at_generation(proc, checkpoint, generation: int = 2, timeout_s: float = 120.0) -> None:

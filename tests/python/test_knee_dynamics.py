@@ -1,7 +1,8 @@
 """Dynamics of the leg against independent calculations written here: energy conservation, the
 small-angle period from the model's mass properties, the ergometer law and power, and the
-inverse dynamics of the target trajectory from a Lagrangian of the shank."""
-import json
+inverse dynamics of the target trajectory from a Lagrangian of the shank. The shank's knee
+splines and mass properties are OpenSim 4.6's reading of gait2392
+(tests/data/opensim_gait2392_right_leg.json)."""
 import math
 
 import numpy as np
@@ -9,19 +10,21 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 import vo2sim
-from conftest import require_shared
+from conftest import data_json
 
 G = 9.80665
 
 
 class Shank:
     """Independent planar kinematics of the shank + foot in the femur frame: tibia origin at
-    (tx(q), ty(q)) (SciPy cubic splines through the knee knots), rotated by q about z. Mass
-    properties from the reference extraction."""
+    (tx(q), ty(q)) (SciPy cubic splines through the knee knots), rotated by q about z. Knots
+    and mass properties as OpenSim reads gait2392."""
 
     def __init__(self):
-        ref = json.loads(require_shared("knee_model_delp1990.json").read_text())
-        tr = ref["joints"]["knee_r"]["spatial_transform"]
+        ref = data_json("opensim_gait2392_right_leg.json")
+        tr = ref["joints"]["knee_r"]["transform"]
+        assert [t["name"] for t in tr[3:5]] == ["translation1", "translation2"]
+        assert tr[3]["function"]["type"] == tr[4]["function"]["type"] == "simm_spline"
         self.tx = CubicSpline(tr[3]["function"]["x"], tr[3]["function"]["y"])
         self.ty = CubicSpline(tr[4]["function"]["x"], tr[4]["function"]["y"])
         comp = ref["composite_shank_foot_neutral"]

@@ -1,41 +1,51 @@
-"""Knee geometry against OpenSim 4.6 (the shared reference CSV), the composite shank, the
-SIMM spline, and the default model's reproducibility."""
+"""Knee geometry against OpenSim 4.6 (its lengths, moment arms and composite shank on gait2392,
+committed in tests/data), the SIMM spline, and the default model's reproducibility."""
 import csv
 import json
+import math
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
+import knee_osim
 import vo2sim
-from conftest import ROOT, require_shared
+from conftest import DATA, ROOT, data_json
 
 
-def test_lengths_and_moment_arms_match_opensim():
-    """OpenSim 4.6 on gait2392, hip flexion 70 deg, knee flexion 0..120 deg (moment arm =
-    -dL/d(knee_angle_r), positive = extension): length within 0.5 mm, moment arm within 1 mm."""
-    rows = list(csv.DictReader(require_shared("delp_knee_moment_arms.csv").open()))
+@pytest.mark.parametrize("hip_flexion_deg", [0.0, 70.0])
+def test_lengths_and_moment_arms_match_opensim(hip_flexion_deg):
+    """OpenSim 4.6 on gait2392 (tests/data/opensim_gait2392_knee_paths.csv: every other
+    coordinate 0, knee flexion 0..120 deg; moment arm = -dL/d(knee_angle_r), positive =
+    extension), at the task's hip flexion and at 0 (where the biarticular muscles are longer):
+    the same geometry, so lengths and moment arms within 1 nm (measured: 6e-11 m for the
+    quadriceps, whose insertions move along splines, 2e-16 m for the others)."""
+    rows = [r for r in csv.DictReader((DATA / "opensim_gait2392_knee_paths.csv").open())
+            if float(r["hip_flexion_deg"]) == hip_flexion_deg]
+    assert len(rows) == 25
     q = np.array([float(r["knee_angle_r_rad"]) for r in rows])
-    kin = vo2sim.KneeModel.default().kinematics(hip_flexion_rad=1.2217304763960306)
-    worst = [0.0, 0.0]
-    for code in vo2sim.KneeModel.default().muscle_codes:
-        L = kin.calc_path_lengths(code, q)
-        r = kin.calc_moment_arms(code, q)
+    model = vo2sim.KneeModel.default()
+    kin = model.kinematics(hip_flexion_rad=math.radians(hip_flexion_deg))
+    assert len(model.muscle_codes) == 13
+    for code in model.muscle_codes:
         L_ref = np.array([float(row[f"{code}_length_m"]) for row in rows])
         r_ref = np.array([float(row[f"{code}_ma_knee_m"]) for row in rows])
-        np.testing.assert_allclose(L, L_ref, atol=0.5e-3, err_msg=code)
-        np.testing.assert_allclose(r, r_ref, atol=1e-3, err_msg=code)
-        worst = [max(worst[0], np.abs(L - L_ref).max()), max(worst[1], np.abs(r - r_ref).max())]
-    print(f"worst differences: length {worst[0]:.2e} m, moment arm {worst[1]:.2e} m")
+        np.testing.assert_allclose(kin.calc_path_lengths(code, q), L_ref, rtol=0, atol=1e-9, err_msg=code)
+        np.testing.assert_allclose(kin.calc_moment_arms(code, q), r_ref, rtol=0, atol=1e-9, err_msg=code)
 
 
-def test_composite_shank_foot_matches_reference_extraction():
-    ref = json.loads(require_shared("knee_model_delp1990.json").read_text())["composite_shank_foot_neutral"]
+def test_composite_shank_foot_matches_opensim():
+    """The shank and foot as one body at the neutral ankle, composed from OpenSim's bodies and
+    transforms (tests/data/opensim_gait2392_right_leg.json; it agrees with an independent XML
+    parse of gait2392 to its 6 decimals)."""
+    ref = data_json("opensim_gait2392_right_leg.json")["composite_shank_foot_neutral"]
     mp = vo2sim.KneeModel.default().kinematics().shank_mass_properties
-    assert mp["mass_kg"] == pytest.approx(ref["mass_kg"], abs=1e-4)
-    np.testing.assert_allclose(mp["mass_center_m"], ref["com_in_tibia_frame_m"], atol=1e-6)
-    np.testing.assert_allclose(mp["inertia_about_com_kgm2"], ref["inertia_about_composite_com_in_tibia_frame_kgm2"], atol=1e-6)
+    assert ref["mass_kg"] == pytest.approx(5.2741, abs=1e-12)  # tibia, talus, calcaneus, toes
+    assert mp["mass_kg"] == pytest.approx(ref["mass_kg"], rel=1e-14)
+    np.testing.assert_allclose(mp["mass_center_m"], ref["com_in_tibia_frame_m"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(mp["inertia_about_com_kgm2"], ref["inertia_about_composite_com_in_tibia_frame_kgm2"],
+                               rtol=0, atol=1e-12)
 
 
 def test_moment_arm_is_the_exact_derivative_of_length():
@@ -68,11 +78,20 @@ def test_simm_spline_end_conditions():
 
 
 def test_default_model_is_what_the_build_script_makes(tmp_path):
-    require_shared("osim/gait2392_thelen2003muscle.osim")
+    """scripts/models/build_knee_model.py, run on gait2392's right leg as OpenSim reads it (written
+    as a .osim by tests/python/knee_osim.py; OpenSim reads that file back as the same leg,
+    test_osim_importer.py), makes models/knee/tsianos2016_knee.json: every number but the
+    input file's name and hash, which name gait2392 itself (its hash is the one OpenSim read)."""
+    leg = data_json("opensim_gait2392_right_leg.json")
+    osim = knee_osim.write(knee_osim.leg_from_opensim_reading(leg), tmp_path / "gait2392_right_leg.osim")
     out = tmp_path / "knee.json"
-    subprocess.run([sys.executable, str(ROOT / "scripts/models/build_knee_model.py"), "--out", str(out)],
-                   check=True, capture_output=True)
-    assert json.loads(out.read_text()) == json.loads((ROOT / "models/knee/tsianos2016_knee.json").read_text())
+    subprocess.run([sys.executable, str(ROOT / "scripts/models/build_knee_model.py"), "--osim", str(osim),
+                    "--out", str(out)], check=True, capture_output=True)
+    built = json.loads(out.read_text())
+    committed = json.loads((ROOT / "models/knee/tsianos2016_knee.json").read_text())
+    assert committed["input_file"]["sha256"] == leg["input_file"]["sha256"]
+    assert built.pop("input_file")["format_version"] == committed.pop("input_file")["format_version"] == 40000
+    assert built == committed
 
 
 def test_geometry_api_and_fascicle_operating_range():

@@ -5,8 +5,11 @@ import json
 
 import numpy as np
 import pytest
+from scipy.integrate import simpson
 
+import knee_osim
 import vo2sim
+from conftest import ROOT, data_json, require_opensim
 from vo2sim import _core
 from vo2sim.task import DEFAULT_SETTINGS, QUADRICEPS
 
@@ -34,7 +37,26 @@ def test_simulate_returns_a_dataclass_of_arrays(task):
     assert r.metabolic_rate_W == pytest.approx(sum(m.metabolic_rate_W for m in r.per_muscle.values()), rel=1e-12)
     assert r.metabolic_rate_W == pytest.approx(r.activation_W + r.cross_bridge_W + r.recovery_W, rel=1e-12)
     assert r.ergometer_load_W == 23.5 and r.ergometer_mean_power_W > 5
-    assert not r.acceptable or r.movement_error_deg2s_per_cycle[-1] <= 5
+
+
+@pytest.mark.parametrize("which,acceptable", [("quick_preset_winner", True), ("typical", False)])
+def test_acceptable_is_the_studys_limit_on_the_last_cycles_movement_error(task, which, acceptable):
+    """Tsianos & MacFadden 2016: a motion is acceptable when its movement error, the integral over
+    a cycle of (knee angle - target)^2, is at most 5 deg^2 s. Integrated here from the returned
+    time series (Simpson's rule, 1 ms), cycle by cycle: the reported errors agree within 0.2 %,
+    and the verdict on the last (averaging) cycle is the limit's. The quick preset's winner at
+    23.5 W (tests/data/quick_preset_winners.json) makes it (measured: 3.9 deg^2 s in the last
+    cycle), the built-in typical motion does not (12.7)."""
+    p = np.array(data_json("quick_preset_winners.json")["winners"]["23.5"]) if acceptable else task.typical_parameters()
+    r = task.simulate(p, load_W=23.5, output_interval_s=0.001)
+    n = int(round(task.period_s / 0.001))
+    assert r.movement_error_deg2s_per_cycle.shape == (4,) and r.averaging_cycle == 3 and len(r.time_s) == 4 * n + 1
+    squared = (r.knee_angle_deg - r.target_angle_deg) ** 2
+    per_cycle = np.array([simpson(squared[k * n:(k + 1) * n + 1], x=r.time_s[k * n:(k + 1) * n + 1]) for k in range(4)])
+    np.testing.assert_allclose(r.movement_error_deg2s_per_cycle, per_cycle, rtol=2e-3)
+    assert bool(per_cycle[-1] <= 5.0) is acceptable  # the case is what it is meant to be, by the limit
+    assert r.acceptable is acceptable
+    assert r.summary(include_series=False)["acceptable_kinematics"] is acceptable
 
 
 def test_defaults_come_from_the_core():
@@ -189,20 +211,27 @@ def test_cli_bench_reports_speed_and_accuracy(cli):
     assert s["opensim_ratio"] is None and s["opensim"]["status"].startswith("skipped")
 
 
-def test_cli_bench_runs_the_opensim_baseline_when_it_can(cli):
-    """With the opensim package and gait2392 (../shared), OpenSim 4.6 runs in a subprocess on
-    the 13 muscles (Thelen 2003: two states each, 26 z) and the ratio is formed from the two
-    real-time factors on the same input."""
-    from conftest import require_opensim, require_shared
-    osim = require_shared("osim/gait2392_thelen2003muscle.osim")
+def test_cli_bench_runs_the_opensim_baseline(cli, tmp_path):
+    """OpenSim 4.6 runs in a subprocess on the 13 muscles (Thelen 2003: two states each, 26 z)
+    of the leg the model file describes (written as a .osim by tests/python/knee_osim.py, with
+    gait2392's own muscle parameters), and the ratio is formed from the two real-time factors on
+    the same input. The knee ends where OpenSim's run ended when the reference data were made
+    (tests/data/opensim_knee_forward_gait2392.json), and within 0.001 deg of where it ends on
+    gait2392 itself (measured: 2e-4 deg): the model file is gait2392's leg to OpenSim too."""
     require_opensim()
+    ref = data_json("opensim_knee_forward_gait2392.json")["runs"]
+    model = json.loads((ROOT / "models/knee/tsianos2016_knee.json").read_text())
+    osim = knee_osim.write(knee_osim.leg_from_model_file(model, data_json("opensim_gait2392_right_leg.json")),
+                           tmp_path / "knee.osim")
     s = json.loads(cli("bench", "--json", "--cycles", "1", "--repeats", "1", "--batch-sets", "2", "--osim", str(osim),
                        check=True).stdout)
     o = s["opensim"]
     assert o["status"] == "ok" and o["software"] == "opensim 4.6" and o["n_z"] == 26
     assert o["final_time_s"] == pytest.approx(1.0) and o["knee_angle_initial_deg"] == pytest.approx(90.0)
+    assert o["knee_angle_final_deg"] == pytest.approx(ref["written_from_the_model_file"]["knee_angle_final_deg"], abs=1e-6)
+    assert o["knee_angle_final_deg"] == pytest.approx(ref["gait2392"]["knee_angle_final_deg"], abs=1e-3)
     assert s["opensim_ratio"] == pytest.approx(o["vo2sim_real_time_factor_same_input"] / o["real_time_factor"])
-    assert s["opensim_ratio"] > 1  # measured 15-29 on the development machine
+    assert s["opensim_ratio"] > 1
 
 
 def test_the_opensim_baseline_is_never_imported_with_vo2sim():

@@ -1,61 +1,89 @@
-"""The .osim importer: gait2392 (3.x and 4.0 files) reads back exactly; what it cannot represent
-is reported by name; malformed files name the line."""
-import json
+"""The .osim importer: a model in the 4.0 and 3.x formats reads to OpenSim 4.6's numbers, gait2392's
+right leg as OpenSim reads it reads back exactly; what it cannot represent is reported by name;
+malformed files name the line.
+
+The reference readings are OpenSim's, committed in tests/data (tests/data/README.md:
+scripts/make_test_reference_data.py regenerates them, and checks there that the importer reads
+both gait2392 files, 4.0 and 3.x, to exactly OpenSim's numbers)."""
+import csv
+import hashlib
 
 import pytest
 
-from conftest import require_shared
+import knee_osim
+from conftest import DATA, data_json, opensim_reading
 from vo2sim import osim
 
-CODES = {"VL": "vas_lat_r", "VI": "vas_int_r", "VM": "vas_med_r", "RF": "rect_fem_r", "SM": "semimem_r",
-         "BFlh": "bifemlh_r", "BFsh": "bifemsh_r", "ST": "semiten_r", "GRA": "grac_r", "TFL": "tfl_r",
-         "SAR": "sar_r", "LG": "lat_gas_r", "MG": "med_gas_r"}
+FIXTURES = ("importer_fixture_40000.osim", "importer_fixture_20303.osim")
 
 
 @pytest.fixture(scope="module")
-def reference():
-    """The reference extraction of gait2392's right leg (an independent XML parse)."""
-    return json.loads(require_shared("knee_model_delp1990.json").read_text())
+def fixture_readings():
+    """OpenSim 4.6's reading of the hand-written fixtures (one small model, two formats)."""
+    return data_json("opensim_importer_fixtures.json")["files"]
 
 
-@pytest.mark.parametrize("filename", ["gait2392_thelen2003muscle.osim", "gait2392_simbody.osim"])
-def test_gait2392_reads_back_exactly(reference, filename):
-    m = osim.read_osim(require_shared("osim/" + filename))
-    assert m.unsupported == []
-    for name, ref in reference["bodies"].items():
-        b = m.bodies[name]
-        assert b["mass_kg"] == ref["mass_kg"]
-        assert b["mass_center_m"] == ref["mass_center_m"]
-        I = ref["inertia_kgm2_about_COM"]
-        assert b["inertia_about_com_kgm2"] == [I[k] for k in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")]
-    knee = m.joints["knee_r"]
-    for mine, ref in zip(knee["transform"], reference["joints"]["knee_r"]["spatial_transform"]):
-        assert mine["axis"] == ref["axis"]
-        f, rf = mine["function"], ref["function"]
-        if rf["type"] == "SimmSpline":
-            assert (f["type"], f["x"], f["y"]) == ("simm_spline", rf["x"], rf["y"])
-        elif rf["type"] == "Constant":
-            assert (f["type"], f["value"]) == ("constant", rf["value"])
-        else:
-            assert (f["type"], [f["slope"], f["intercept"]]) == ("linear", rf["coefficients"])
-    assert m.coordinates["knee_angle_r"]["range"] == pytest.approx(reference["joints"]["knee_r"]["coordinates"]["knee_angle_r"]["range"], abs=1e-12)
-    for code, name in CODES.items():
-        ref_points = reference["muscles"][code]["path_points"]
-        points = m.muscles[name]["path_points"]
-        assert [p["name"] for p in points] == [p["name"] for p in ref_points]
-        for p, rp in zip(points, ref_points):
-            assert p["body"] == rp["body"]
-            if rp["type"] == "MovingPathPoint":
-                assert p["type"] == "moving"
-                for axis in "xyz":
-                    rf = rp[f"{axis}_location_function_m"]
-                    assert (p[axis]["x"], p[axis]["y"]) == (rf["x"], rf["y"])
-                    assert p[f"{axis}_coordinate"] == rp[f"{axis}_coordinate"]
-            else:
-                assert p["location_m"] == rp["location_m"]
-                if rp["type"] == "ConditionalPathPoint":
-                    assert p["type"] == "conditional" and p["coordinate"] == rp["coordinate"]
-                    assert p["range_rad"] == pytest.approx(rp["active_range_rad"], abs=1e-12)
+@pytest.fixture(scope="module")
+def gait2392_leg():
+    """gait2392's right leg as OpenSim 4.6 reads it."""
+    return data_json("opensim_gait2392_right_leg.json")
+
+
+@pytest.mark.parametrize("filename", FIXTURES)
+def test_a_model_in_either_format_reads_to_opensims_numbers(fixture_readings, filename):
+    path = DATA / filename
+    ref = fixture_readings[filename]
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == ref["sha256"], \
+        f"{filename} changed since OpenSim read it: run scripts/make_test_reference_data.py"
+    m = osim.read_osim(path)
+    assert m.version == int(filename.split("_")[-1].split(".")[0]) and m.unsupported == []
+    assert knee_osim.differences(ref["reading"], m) == []
+    # What OpenSim read is the model the fixture describes (so an empty reading cannot pass).
+    r = ref["reading"]
+    assert (len(r["bodies"]), len(r["joints"]), len(r["coordinates"]), len(r["muscles"])) == (3, 3, 5, 3)
+    assert r["joints"]["hip_r"]["parent_frame"] == {"body": "pelvis", "translation_m": [-0.07, -0.066, 0.083],
+                                                    "orientation_xyz_rad": [0.0, 0.0, 0.1]}
+    assert r["joints"]["hip_r"]["child_frame"]["translation_m"] == [0.0, 0.012, 0.0]
+    assert r["coordinates"]["pelvis_tilt"]["locked"] is True and r["coordinates"]["knee_angle_r"]["range_rad"] == [-2.1, 0.17]
+    assert r["bodies"]["tibia_r"]["inertia_about_com_kgm2"] == [0.05, 0.005, 0.051, 0.0001, -0.0002, 0.0003]
+    assert [p["type"] for p in r["muscles"]["vas_lat_r"]["path_points"]] == ["fixed", "conditional", "moving"]
+    assert r["muscles"]["vas_lat_r"]["path_points"][2]["z"] == {"type": "constant", "value": 0.016}
+    assert r["muscles"]["rect_fem_r"]["class"] == "Millard2012EquilibriumMuscle"
+    if m.version < 40000:
+        assert m.bodies["ground"]["mass_kg"] == 0.0  # in 3.x files the ground is a body
+
+
+def test_both_formats_are_one_model_and_a_changed_number_is_found(fixture_readings, tmp_path):
+    assert fixture_readings[FIXTURES[0]]["reading"] == fixture_readings[FIXTURES[1]]["reading"]
+    changed = tmp_path / "changed.osim"
+    changed.write_text((DATA / FIXTURES[1]).read_text().replace("<location>0.036 -0.403 0.02</location>",
+                                                                "<location>0.036 -0.4031 0.02</location>"))
+    assert knee_osim.differences(fixture_readings[FIXTURES[1]]["reading"], osim.read_osim(changed)) == [
+        "muscle vas_lat_r point VL-condyle location_m: importer [0.036, -0.4031, 0.02], OpenSim [0.036, -0.403, 0.02]"]
+
+
+def test_gait2392s_right_leg_as_opensim_reads_it_reads_back_exactly(gait2392_leg, tmp_path):
+    """The leg written as a 4.0 file (tests/python/knee_osim.py) from OpenSim's reading: every
+    body, joint, coordinate and muscle of it, the real model's splines and moving points."""
+    path = knee_osim.write(knee_osim.leg_from_opensim_reading(gait2392_leg), tmp_path / "leg.osim")
+    m = osim.read_osim(path)
+    assert m.unsupported == ["joint ground_weld (WeldJoint)"]
+    assert knee_osim.differences(gait2392_leg, m) == []
+    assert len(m.muscles) == 13 and len(m.muscles["vas_lat_r"]["path_points"][-1]["x"]["x"]) == 17
+
+
+def test_opensim_reads_the_written_leg_as_the_leg_it_read_from_gait2392(gait2392_leg, tmp_path):
+    """The written .osim (the file the build and forward-simulation tests use) is gait2392's right
+    leg to OpenSim too: the same reading, and the same lengths and moment arms
+    (tests/data/opensim_gait2392_knee_paths.csv), to the last bit."""
+    path = knee_osim.write(knee_osim.leg_from_opensim_reading(gait2392_leg), tmp_path / "leg.osim")
+    back = opensim_reading(path, knee=True)
+    for key in ("gravity_m_s2", "bodies", "joints", "coordinates", "muscles", "composite_shank_foot_neutral"):
+        assert back["reading"][key] == gait2392_leg[key], key
+    rows = list(csv.DictReader((DATA / "opensim_gait2392_knee_paths.csv").open()))
+    assert len(back["paths"]) == len(rows) == 50
+    for mine, ref in zip(back["paths"], rows):
+        assert {k: float(v) for k, v in ref.items()} == mine
 
 
 _CONSTANT_AXES = "".join(
