@@ -25,7 +25,8 @@ import time
 import numpy as np
 
 from vo2sim.evaluate import LocalEvaluator
-from vo2sim.predict import ERROR_LIMIT_DEG2S, PredictSettings, run_trial
+from vo2sim.predict import PredictSettings, run_trial
+from vo2sim.study import ERROR_LIMIT_DEG2S
 from vo2sim.task import KneeTask
 
 

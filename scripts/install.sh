@@ -21,7 +21,7 @@ PY=/usr/bin/python3
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -c scripts/constraints.txt \
-    numpy scipy matplotlib pybind11 scikit-build-core pytest hypothesis dask distributed cma jsonschema
+    numpy scipy matplotlib pybind11 scikit-build-core pytest hypothesis dask distributed cma jsonschema tqdm
 # OpenSim 4.6 (it bundles its own Simbody): only for cross-checks and the benchmark baseline,
 # always run in a separate process (vo2sim bench).
 .venv/bin/python -m pip install -q -c scripts/constraints.txt opensim

@@ -31,8 +31,8 @@ import numpy as np  # noqa: E402
 from . import _core  # noqa: E402
 from .energetics_models import MODELS, evaluate_task_result  # noqa: E402
 from .evaluate import TaskSpec  # noqa: E402
-from .optimize.common import write_json_atomically, write_text_atomically  # noqa: E402
-from .predict import vo2_from_rates  # noqa: E402
+from .files import write_json_atomically, write_text_atomically  # noqa: E402
+from .study import vo2_from_rates  # noqa: E402
 from .report import _png, html_page, image_sections, plot_measured_thigh_vo2  # noqa: E402
 from .task import QUADRICEPS  # noqa: E402
 

@@ -1,5 +1,5 @@
 """The prediction report: one self-contained HTML file (figures embedded as PNG, no network) with
-the study's figures (study_protocol.md section 7): an optimization trial's population, the
+the study's figures (Tsianos & MacFadden 2016, PLoS Comput Biol 12:e1004911): an optimization trial's population, the
 winner's excitation pulses over its knee trajectory, knee-extensor and pulmonary VO2 against load
 with the measured points, and energy per muscle and per term."""
 from __future__ import annotations
@@ -16,8 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .optimize.common import write_text_atomically  # noqa: E402
-from .predict import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, load_thigh_vo2_data  # noqa: E402
+from .files import write_text_atomically  # noqa: E402
+from .study import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, load_thigh_vo2_data  # noqa: E402
 
 __all__ = ["write_report"]
 

@@ -1,4 +1,5 @@
-"""How robust is a prediction: the study's one-at-a-time sensitivity analysis (study_protocol.md §6).
+"""How robust is a prediction: the study's one-at-a-time sensitivity analysis (Tsianos & MacFadden
+2016, PLoS Comput Biol 12:e1004911).
 
 Each case changes one input of the knee model, then re-optimizes and re-predicts VO2 at 0, 11 and
 23.5 W with the same seeds as the nominal case (common random numbers: a difference is the
@@ -43,8 +44,8 @@ import numpy as np
 
 from . import _core
 from .evaluate import DEFAULT_WORKER_TIMEOUT_S, TaskSpec, make_evaluator
-from .optimize.common import write_json_atomically, write_text_atomically
-from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict, read_document, record_settings
+from .files import read_document, record_settings, write_json_atomically
+from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict
 from .task import QUADRICEPS
 
 __all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "economy_search", "find_extremes",

@@ -10,9 +10,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
-from .optimize.common import write_text_atomically  # noqa: E402
+from .files import write_text_atomically  # noqa: E402
 from .report import _png, describe_search, html_page, image_sections, plot_measured_thigh_vo2  # noqa: E402
 
 __all__ = ["write_sensitivity_report"]

@@ -26,6 +26,7 @@ import numpy as np
 
 from . import _core
 from .checks import is_integer
+from .study import ERROR_LIMIT_DEG2S
 
 __all__ = ["KneeTask", "TaskResult", "MuscleTaskResult", "BatchResult", "QUADRICEPS", "DEFAULT_SETTINGS"]
 
@@ -86,7 +87,7 @@ class TaskResult:
     @property
     def acceptable(self) -> bool:
         """The study's criterion on the averaging cycle: movement error <= 5 deg^2 s."""
-        return bool(self.movement_error_deg2s_per_cycle[self.averaging_cycle] <= 5.0)
+        return bool(self.movement_error_deg2s_per_cycle[self.averaging_cycle] <= ERROR_LIMIT_DEG2S)
 
     def summary(self, include_series: bool = True) -> dict:
         """JSON-ready summary (the keys of ``vo2sim simulate --json``, docs/cli.md)."""

@@ -53,5 +53,8 @@ def test_the_rank_statistic_is_kendalls_tau():
 
 
 def test_the_constrained_cost_ranks_acceptable_sets_by_rate_and_failures_last():
-    cost = accuracy.constrained_cost([4.0, 6.0, 2.0, np.nan], [120.0, 90.0, 150.0, 80.0])
+    from vo2sim.study import constrained_cost
+    cost = constrained_cost([4.0, 6.0, 2.0, np.nan], [120.0, 90.0, 150.0, 80.0])
     assert list(np.argsort(cost)) == [0, 2, 1, 3]
+    # On the 5 deg^2 s limit itself a set is acceptable.
+    assert list(constrained_cost([5.0, 5.0 + 1e-12], [100.0, 100.0])) == [100.0, 1e6 + 5.0 + 1e-12]

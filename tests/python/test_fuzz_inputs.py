@@ -389,7 +389,7 @@ def test_an_unwritable_out_names_the_target_not_a_temporary_file(tmp_path):
     p = cli("muscle", "isometric", "--duration-s", "0.1", "--trajectory", "/proc/vo2sim.csv")
     assert_refused(p, "cannot write /proc/vo2sim.csv")
     assert ".vo2sim-" not in p.stderr and ".tmp" not in p.stderr
-    from vo2sim.optimize.common import write_json_atomically
+    from vo2sim.files import write_json_atomically
     with pytest.raises(OSError, match="cannot write /proc/vo2sim.json") as e:
         write_json_atomically("/proc/vo2sim.json", {})
     assert ".tmp" not in str(e.value)

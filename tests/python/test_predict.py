@@ -15,7 +15,8 @@ import pytest
 import vo2sim
 from conftest import ROOT, assert_images_load_in_chromium, kill_at_generation
 from vo2sim.evaluate import TaskSpec
-from vo2sim.predict import PredictSettings, compare_results, predict, vo2_from_rates
+from vo2sim.predict import PredictSettings, compare_results, predict
+from vo2sim.study import vo2_from_rates
 
 TINY = PredictSettings(loads_W=(0.0, 23.5), trials=2, optimizer="cmaes", population_size=4, max_generations=2,
                        num_cycles=1, start="typical", sigma0=0.05)
@@ -212,7 +213,8 @@ def test_continuation_visits_the_typical_sets_best_load_then_the_extremes_then_t
 
 
 def test_a_continuation_run_records_its_rule_so_a_resume_refuses_another():
-    from vo2sim.predict import CONTINUATION_RULE, _settings_doc
+    from vo2sim.predict import CONTINUATION_RULE
+    from vo2sim.predict.documents import _settings_doc
     assert _settings_doc(PredictSettings(start="continuation"), TaskSpec())["continuation_rule"] == CONTINUATION_RULE
     assert "continuation_rule" not in _settings_doc(PredictSettings(start="typical"), TaskSpec())
 
@@ -610,6 +612,7 @@ def test_a_continuation_run_simulates_the_typical_set_once_per_load(tmp_path, mo
     """The order and the start candidates both score the typical set at each load; the run
     simulates it once per load and answers the second time from memory (the same numbers)."""
     import vo2sim.predict as pr
+    import vo2sim.predict.pipeline as pipeline
     from vo2sim.evaluate import LocalEvaluator
     seen = []
 
@@ -618,7 +621,7 @@ def test_a_continuation_run_simulates_the_typical_set_once_per_load(tmp_path, mo
             seen.extend((settings["load_W"], np.asarray(x, dtype=float).tobytes()) for x in P)
             return super().__call__(P, settings)
 
-    monkeypatch.setattr(pr, "make_evaluator", lambda scheduler, spec, **options: Spy(spec))
+    monkeypatch.setattr(pipeline, "make_evaluator", lambda scheduler, spec, **options: Spy(spec))
     s = PredictSettings(loads_W=(0.0, 23.5), trials=1, optimizer="cmaes", population_size=4, max_generations=1,
                         start="continuation", sigma0=0.05)
     doc = pr.predict(s, str(tmp_path / "out"), report=False, log=io.StringIO())

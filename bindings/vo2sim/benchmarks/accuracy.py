@@ -34,8 +34,10 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..study import INFEASIBLE_OFFSET, STUDY_LOADS_W, constrained_cost
+
 __all__ = ["BAR", "REFERENCE_SETTINGS", "AccuracySets", "accuracy_sets", "population", "measure",
-           "constrained_cost", "kendall_tau"]
+           "kendall_tau"]
 
 #: The bar (see the module's docstring).
 BAR = {
@@ -56,10 +58,6 @@ REFERENCE_SETTINGS = {
     "max_steps_per_segment": 1_000_000,
 }
 
-#: The study's acceptable-kinematics limit (deg^2 s per cycle), as the constrained cost uses it.
-ACCEPTABLE_DEG2S = 5.0
-#: The study's loads (W); the sets are simulated at them in turn.
-STUDY_LOADS_W = (0.0, 11.0, 23.5, 35.5, 47.0)
 
 _ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
@@ -129,15 +127,6 @@ def population(task, size: int = 50, sigma: float = 0.05, seed: int = 20261218) 
     p0 = task.typical_parameters()
     draws = [np.clip(p0 + sigma * (hi - lo) * rng.standard_normal(lo.size), lo, hi) for _ in range(size - 1)]
     return np.asarray([p0] + draws)
-
-
-def constrained_cost(movement_error_deg2s: np.ndarray, metabolic_rate_W: np.ndarray) -> np.ndarray:
-    """The constrained cost of vo2sim.predict: the rate when acceptable, else 1e6 + the error;
-    a failed simulation (NaN) ranks last."""
-    e = np.asarray(movement_error_deg2s, dtype=float)
-    r = np.asarray(metabolic_rate_W, dtype=float)
-    cost = np.where(e <= ACCEPTABLE_DEG2S, r, 1e6 + e)
-    return np.where(np.isfinite(cost), cost, np.inf)
 
 
 def kendall_tau(a: Sequence[float], b: Sequence[float]) -> Tuple[float, int]:
@@ -247,7 +236,7 @@ def measure(task, sets: AccuracySets, settings: Optional[dict] = None, reference
         out["population_reference"] = pop_reference
         out["population"] = {
             "size": int(len(pop)), "load_W": load,
-            "acceptable_in_reference": int(np.sum(pop_reference["cost"] < 1e6)),
+            "acceptable_in_reference": int(np.sum(pop_reference["cost"] < INFEASIBLE_OFFSET)),
             "kendall_tau": float(tau), "discordant_pairs": int(discordant),
             "same_best": bool(np.argmin(cost) == ref_order[0]),
             "same_order": bool(np.array_equal(np.argsort(cost, kind="stable"), ref_order)),

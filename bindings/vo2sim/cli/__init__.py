@@ -5,14 +5,15 @@
     vo2sim model info|geometry|inverse [options] [--json]
     vo2sim simulate --load-W P (--params FILE.json | --zero) [--json]
     vo2sim bench [--json]
-    vo2sim predict --preset quick|paper --out DIR [--resume] [--scheduler ADDRESS] [--compare BASELINE.json]
+    vo2sim predict --out DIR [--preset NAME] [--resume] [--scheduler ADDRESS] [--compare BASELINE.json]
                    [--energetics tsianos2012|umberger2010|bhargava2004|uchida2016]
     vo2sim compare-energetics RESULTS... --out DIR
-    vo2sim sensitivity --out DIR [--preset quick|paper] [--resume] [--scheduler ADDRESS]
+    vo2sim sensitivity --out DIR [--preset NAME] [--resume] [--scheduler ADDRESS]
 
-Every subcommand documents its options with ``--help``; the JSON summaries are documented in
-docs/cli.md. Errors are reported on stderr as ``vo2sim: error: ...`` with exit status 2 and no
-partial output files.
+Every subcommand documents its options, with units and defaults, in ``--help`` (every parser
+uses common.HelpFormatter; tests/python/test_cli_help.py checks them all); the presets are
+listed by ``vo2sim predict --help``; the JSON summaries are documented in docs/cli.md. Errors
+are reported on stderr as ``vo2sim: error: ...`` with exit status 2 and no partial output files.
 """
 from __future__ import annotations
 
@@ -26,14 +27,16 @@ from . import muscle as _muscle
 from . import predict as _predict
 from . import sensitivity as _sensitivity
 from . import task as _task
-from .common import EXIT_USAGE, CliError, dumps, write_atomically  # noqa: F401
+from .common import EXIT_USAGE, CliError, HelpFormatter, dumps, write_atomically  # noqa: F401
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="vo2sim", description="Predict metabolic energy and oxygen uptake by simulating "
-                                   "energetic muscles (Tsianos 2012 / Virtual Muscle 4).")
-    parser.add_argument("--version", action="version", version=f"vo2sim {_core.__version__}")
+                                   "energetic muscles (Tsianos 2012 / Virtual Muscle 4).",
+        formatter_class=HelpFormatter)
+    parser.add_argument("--version", action="version", version=f"vo2sim {_core.__version__}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", required=True)
 
     _muscle.add_parsers(sub)

@@ -1,6 +1,8 @@
-"""Shared parts of the command line: user errors, strict JSON, atomic file writes."""
+"""Shared parts of the command line: the --help formatter, user errors, strict JSON, atomic file
+writes."""
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import os
@@ -10,6 +12,23 @@ from typing import Any
 import numpy as np
 
 EXIT_USAGE = 2
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """The --help formatter of every vo2sim parser (pass it as ``formatter_class`` to each
+    ``add_parser``): each option's help ends with "(default: ...)". Not for a default of None or
+    False: a flag is off unless given, and an option whose value comes from elsewhere (a preset,
+    the model, the task) says in its own help where ("default: the preset's (...)")."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        if action.default is None or action.default is False:
+            return action.help or ""
+        return super()._get_help_string(action)
+
+
+def help_text(text: str) -> str:
+    """`text` for an argparse help string: argparse %-formats help, so a literal % is doubled."""
+    return text.replace("%", "%%")
 
 
 class CliError(Exception):
@@ -55,7 +74,7 @@ def dumps(obj: Any) -> str:
 
 def write_atomically(path: str, data: bytes) -> None:
     """Write a file so that it either appears whole or not at all (errors name `path`)."""
-    from ..optimize.common import write_bytes_atomically
+    from ..files import write_bytes_atomically
     directory = os.path.dirname(os.path.abspath(path)) or "."
     if not os.path.isdir(directory):
         raise CliError(f"cannot write {path}: directory {directory} does not exist")

@@ -1,12 +1,14 @@
 """``vo2sim model ...``: the knee + ergometer model's data, geometry and inverse dynamics."""
 from __future__ import annotations
 
+import argparse
+import json
 import math
-from typing import List
+from typing import Any, Dict, List
 
 import numpy as np
 
-from .common import CliError, dumps
+from .common import CliError, HelpFormatter, dumps
 
 
 # -- the leg --------------------------------------------------------------------------------------
@@ -28,12 +30,28 @@ def _range_arg(text: str) -> List[float]:
     return [parts[0] + k * parts[2] for k in range(n)]
 
 
-def _add_leg_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--model", default=None, help="knee model file (default: the built-in tsianos2016_knee)")
-    p.add_argument("--hip-flexion-deg", type=float, default=None, help="hip flexion for the paths (default 70)")
-    p.add_argument("--thigh-elevation-deg", type=float, default=None,
-                   help="thigh angle above horizontal in the world (default 0)")
-    p.add_argument("--json", action="store_true")
+def _builtin_model() -> Dict[str, Any]:
+    """The built-in knee model's values that the leg options default to (read from its data file,
+    so that the help cannot drift from it)."""
+    from .. import _core
+    d = json.loads(_core.builtin_data_file("knee/tsianos2016_knee.json"))
+    return {"name": d["name"], "hip_flexion_deg": d["posture"]["hip_flexion_deg"]["value"],
+            "thigh_elevation_deg": d["posture"]["thigh_elevation_deg"]["value"],
+            "loads_W": d["ergometer"]["loads_W"]["value"], "muscles": len(d["muscles"]),
+            **{k: v["value"] for k, v in d["task"].items()}}
+
+
+def _add_leg_options(p: argparse.ArgumentParser, m: Dict[str, Any]) -> None:
+    g = p.add_argument_group("leg")
+    g.add_argument("--model", default=None, metavar="FILE",
+                   help=f"knee model file (default: the built-in {m['name']})")
+    g.add_argument("--hip-flexion-deg", type=float, default=None,
+                   help=f"hip flexion that places the pelvis for the muscle paths (deg; default: the model's, "
+                        f"{m['hip_flexion_deg']:g} in the built-in)")
+    g.add_argument("--thigh-elevation-deg", type=float, default=None,
+                   help=f"thigh angle above horizontal in the world (deg; default: the model's, "
+                        f"{m['thigh_elevation_deg']:g} in the built-in)")
+    g.add_argument("--json", action="store_true", help="print the result as JSON (docs/cli.md) instead of the table")
 
 
 def _leg(a):
@@ -103,23 +121,38 @@ def cmd_model_inverse(a):
 
 
 def add_parsers(sub) -> None:
-    lp = sub.add_parser("model", help="the knee + ergometer model: info, geometry, inverse dynamics")
+    m = _builtin_model()
+    lp = sub.add_parser("model", help="the knee + ergometer model: info, geometry, inverse dynamics",
+                        description="The knee + ergometer model: info, geometry, inverse dynamics (docs/cli.md). "
+                                    "Knee angles in degrees, 180 = straight.", formatter_class=HelpFormatter)
     lsub = lp.add_subparsers(dest="model_command", required=True)
-    p = lsub.add_parser("info", help="bodies, muscles, ergometer and task of the model")
-    _add_leg_options(p)
+    p = lsub.add_parser("info", help="bodies, muscles, ergometer and task of the model",
+                        description="Bodies, muscles, ergometer and task of the model.", formatter_class=HelpFormatter)
+    _add_leg_options(p, m)
     p.set_defaults(func=cmd_model_info)
-    p = lsub.add_parser("geometry", help="musculotendon lengths, moment arms and fascicle lengths")
-    _add_leg_options(p)
-    p.add_argument("--knee-angle-deg", default="60:180:5",
-                   help="START:STOP:STEP in the study's convention, 180 = straight (default 60:180:5)")
-    p.add_argument("--muscles", default=None, help="comma-separated codes (default: all 13)")
+    p = lsub.add_parser("geometry", help="musculotendon lengths, moment arms and fascicle lengths",
+                        description="Musculotendon lengths, moment arms and passive fascicle lengths against the "
+                                    "knee angle.", formatter_class=HelpFormatter)
+    _add_leg_options(p, m)
+    p.add_argument("--knee-angle-deg", default="60:180:5", metavar="START:STOP:STEP",
+                   help="knee angles (deg, 180 = straight): START:STOP:STEP (STOP included when on the grid) or one angle")
+    p.add_argument("--muscles", default=None, metavar="VL,RF,...",
+                   help=f"comma-separated muscle codes (default: all the model's, {m['muscles']} in the built-in)")
     p.set_defaults(func=cmd_model_geometry)
-    p = lsub.add_parser("inverse", help="inverse dynamics of the target knee trajectory")
-    _add_leg_options(p)
-    p.add_argument("--load-W", type=float, default=None, help="ergometer power P (default: the study's five loads)")
-    p.add_argument("--knee-angle-min-deg", type=float, default=None, help="default 90")
-    p.add_argument("--knee-angle-max-deg", type=float, default=None, help="default 170")
-    p.add_argument("--period-s", type=float, default=None, help="default 1")
-    p.add_argument("--samples", type=int, default=400, help="samples per cycle (default 400)")
+    p = lsub.add_parser("inverse", help="inverse dynamics of the target knee trajectory",
+                        description="Inverse dynamics of one cycle of the target knee sinusoid against the ergometer.",
+                        formatter_class=HelpFormatter)
+    _add_leg_options(p, m)
+    loads = ",".join(f"{x:g}" for x in m["loads_W"])
+    p.add_argument("--load-W", type=float, default=None,
+                   help=f"ergometer load P (W; default: each of the model's loads, {loads} in the built-in)")
+    p.add_argument("--knee-angle-min-deg", type=float, default=None,
+                   help=f"the target's most flexed knee angle (deg; default: the model's task, "
+                        f"{m['knee_angle_min_deg']:g} in the built-in)")
+    p.add_argument("--knee-angle-max-deg", type=float, default=None,
+                   help=f"the target's most extended knee angle (deg; default: the model's task, "
+                        f"{m['knee_angle_max_deg']:g} in the built-in)")
+    p.add_argument("--period-s", type=float, default=None,
+                   help=f"the target's period (s; default: the model's task, {m['period_s']:g} in the built-in)")
+    p.add_argument("--samples", type=int, default=400, help="samples per cycle")
     p.set_defaults(func=cmd_model_inverse)
-

@@ -8,42 +8,72 @@ import os
 import numpy as np
 
 from ..muscle import Muscle, MuscleTrajectory
-from .common import CliError, dumps, fmt, write_atomically
+from .common import CliError, HelpFormatter, dumps, fmt, help_text, write_atomically
 
 
 # -- muscle options ----------------------------------------------------------------------------
 
 def _add_muscle_options(p: argparse.ArgumentParser) -> None:
+    from .. import _core
+    codes = _core.MuscleParameters.tsianos2016_codes()
+    vl = _core.MuscleParameters.tsianos2016("VL")  # the defaults' example, read so that it cannot drift
     g = p.add_argument_group("muscle (defaults: the study's vastus lateralis, Table 1)")
     g.add_argument("--muscle", default="VL", metavar="CODE",
-                   help="Tsianos & MacFadden 2016 Table 1 muscle: VL VI VM RF SM BFlh BFsh ST "
-                        "GRA TFL SAR LG MG (default VL)")
-    g.add_argument("--F0-N", type=float, help="maximal isometric force (N)")
-    g.add_argument("--L0-m", type=float, help="optimal fascicle length (m)")
-    g.add_argument("--tendon-slack-m", type=float, help="tendon + aponeurosis slack length (m)")
-    g.add_argument("--slow-fraction", type=float, help="PCSA fraction of slow fibers (0..1)")
-    g.add_argument("--Ur", type=float, help="excitation recruiting all motor units (0..1]")
-    g.add_argument("--Lmax", type=float, help="maximal fascicle length (L0 units)")
+                   help="Tsianos & MacFadden 2016 Table 1 muscle: " + " ".join(codes))
+    g.add_argument("--F0-N", type=float,
+                   help=f"maximal isometric force (N; default: the muscle's Table 1 value, VL {vl.F0_N:g})")
+    g.add_argument("--L0-m", type=float,
+                   help=f"optimal fascicle length (m; default: the muscle's Table 1 value, VL {vl.L0_m:g})")
+    g.add_argument("--tendon-slack-m", type=float,
+                   help="tendon + aponeurosis slack length (m; default: the muscle's Table 1 value, "
+                        f"VL {vl.tendon_slack_length_m:g})")
+    g.add_argument("--slow-fraction", type=float,
+                   help=help_text(f"PCSA fraction of slow fibers, 0..1 (default: the muscle's, VL "
+                                  f"{vl.slow_fraction:g}: the study's 50 % slow)"))
+    g.add_argument("--Ur", type=float,
+                   help=f"excitation that recruits all motor units, (0, 1] (default: Virtual Muscle's {vl.Ur:g})")
+    g.add_argument("--Lmax", type=float,
+                   help="maximal fascicle length (L0), which places the passive element (default: from the "
+                        "maximal path length by Virtual Muscle's rule)")
     g.add_argument("--path-length-max-m", type=float,
-                   help="maximal musculotendon path length (m), gives Lmax")
+                   help="maximal musculotendon path length (m), gives Lmax (default: the muscle's gait2392 path, "
+                        f"VL {vl.path_length_max_m:.4g}; muscles that also cross the hip or ankle have none: "
+                        "give this or --Lmax)")
     g.add_argument("--tendon-ratio", type=float,
-                   help="tendon length at F0 / slack length (default 1.05)")
-    m = p.add_argument_group("model options")
-    m.add_argument("--recruitment", default="lumped", choices=["lumped", "natural_discrete"])
+                   help="tendon length at F0 / slack length (default: Virtual Muscle's "
+                        f"{vl.tendon_length_at_F0_over_slack:g})")
+    m = p.add_argument_group("model options (docs/muscle_model.md, \"Documented choices\")")
+    m.add_argument("--recruitment", default="lumped", choices=["lumped", "natural_discrete"],
+                   help="lumped: one unit per fiber type (Tsianos 2012, 9 states, fast); natural_discrete: "
+                        "--units-per-type equal-PCSA motor units per type, recruited in order (the reference)")
     m.add_argument("--units-per-type", type=int, default=100,
-                   help="motor units per fiber type with natural_discrete (default 100)")
+                   help="motor units per fiber type with --recruitment natural_discrete")
     m.add_argument("--energetics", default="tsianos2012_human",
-                   help="built-in coefficient set (tsianos2012_human, tsianos2012_human_barclay96, tsianos2012_transcribed) or JSON file")
-    m.add_argument("--fiber-types", default=None, help="fiber-type database JSON file")
+                   help="Tsianos 2012 coefficient set: built-in "
+                        + ", ".join(_core.Tsianos2012Energetics.builtin_names())
+                        + " (docs/human_energetics.md), or a JSON file")
+    m.add_argument("--fiber-types", default=None, metavar="FILE.json",
+                   help="fiber-type database JSON file (default: the built-in human VM 4.0.1 database)")
     m.add_argument("--activation-scaling", default="af_at_optimal_length",
-                   choices=["af_at_optimal_length", "af_at_current_length", "firing_rate"])
+                   choices=["af_at_optimal_length", "af_at_current_length", "firing_rate"],
+                   help="what scales the activation (ion-pumping) energy: af_at_optimal_length: Af at the "
+                        "current firing but at L0 (pumping follows activation, not overlap); af_at_current_length: "
+                        "Af at the fascicle's length; firing_rate: f_eff/fmax")
     m.add_argument("--lengthening", default="from_coefficients",
-                   choices=["from_coefficients", "linear_clamped", "linear_with_floor"])
-    m.add_argument("--recovery", default="instantaneous",
-                   choices=["instantaneous", "first_order_lag"])
+                   choices=["from_coefficients", "linear_clamped", "linear_with_floor"],
+                   help="cross-bridge rate while lengthening: from_coefficients: the set's declared model; "
+                        "linear_clamped: the shortening curve continued linearly, clamped at 0; linear_with_floor: "
+                        "continued, held at a floor of 1/3 of the isometric rate")
+    m.add_argument("--recovery", default="instantaneous", choices=["instantaneous", "first_order_lag"],
+                   help="recovery energy: instantaneous: r x the initial energy at every instant (steady-state "
+                        "averages); first_order_lag: lags it by the set's time constant (30 s in the built-in sets; for heat "
+                        "time courses)")
     m.add_argument("--velocity-normalization", default="from_coefficients",
-                   choices=["from_coefficients", "L0_per_s", "V05", "Vmax"])
-    m.add_argument("--basal", action="store_true", help="add the resting metabolic rate")
+                   choices=["from_coefficients", "L0_per_s", "V05", "Vmax"],
+                   help="velocity unit of the energy-rate curve: from_coefficients: the set's declared unit (the "
+                        "human sets fix theirs); L0_per_s: L0/s; V05, Vmax: the fiber type's |V0.5|, |Vmax|")
+    m.add_argument("--basal", action="store_true",
+                   help="add the set's resting (basal) metabolic rate (default: the net cost of contraction)")
 
 
 def _build_muscle(a: argparse.Namespace) -> Muscle:
@@ -63,13 +93,18 @@ def _build_muscle(a: argparse.Namespace) -> Muscle:
         include_basal=a.basal, **overrides)
 
 
-def _add_output_options(p: argparse.ArgumentParser) -> None:
+#: Each experiment's sampling interval of the time series when --output-interval-s is not given (s).
+OUTPUT_INTERVAL_S = {"isometric": 1e-3, "isovelocity": 5e-4, "ramp": 1e-3, "workloop": 5e-4}
+
+
+def _add_output_options(p: argparse.ArgumentParser, experiment: str) -> None:
     g = p.add_argument_group("output")
-    g.add_argument("--json", action="store_true", help="print the JSON summary (docs/cli.md)")
+    g.add_argument("--json", action="store_true", help="print the JSON summary (docs/cli.md) instead of the table")
     g.add_argument("--trajectory", metavar="FILE",
-                   help="also write the time series to FILE (.csv or .npz)")
+                   help="also write the time series to FILE (.csv or .npz) (default: not written)")
     g.add_argument("--output-interval-s", type=float, default=None,
-                   help="sampling interval of the time series (s)")
+                   help=f"sampling interval of the time series (s; default: {OUTPUT_INTERVAL_S[experiment]:g} "
+                        f"for {experiment})")
     g.add_argument("--rtol", type=float, default=1e-6, help="CVODE relative tolerance")
 
 
@@ -122,8 +157,8 @@ def _print_human(s: dict) -> None:
             print(f"  {t}: " + ", ".join(f"{k} {fmt(v)}" for k, v in d.items()))
 
 
-def _dt(a: argparse.Namespace, default: float) -> float:
-    return a.output_interval_s if a.output_interval_s is not None else default
+def _dt(a: argparse.Namespace, experiment: str) -> float:
+    return a.output_interval_s if a.output_interval_s is not None else OUTPUT_INTERVAL_S[experiment]
 
 
 # -- subcommands -------------------------------------------------------------------------------
@@ -136,7 +171,7 @@ def cmd_info(a):
 def cmd_isometric(a):
     mu = _build_muscle(a)
     _report(a, mu.isometric(excitation=a.excitation, fascicle_length_norm=a.fascicle_length_norm,
-                            duration_s=a.duration_s, output_interval_s=_dt(a, 1e-3),
+                            duration_s=a.duration_s, output_interval_s=_dt(a, "isometric"),
                             relative_tolerance=a.rtol))
 
 
@@ -145,7 +180,7 @@ def cmd_isovelocity(a):
     _report(a, mu.isovelocity(a.velocity_L0_per_s, excitation=a.excitation,
                               fascicle_length_norm=a.fascicle_length_norm,
                               excursion_L0=a.excursion_L0, hold_s=a.hold_s,
-                              output_interval_s=_dt(a, 5e-4), relative_tolerance=a.rtol))
+                              output_interval_s=_dt(a, "isovelocity"), relative_tolerance=a.rtol))
 
 
 def cmd_ramp(a):
@@ -153,7 +188,7 @@ def cmd_ramp(a):
     _report(a, mu.ramp(excitation_start=a.excitation_start, excitation_end=a.excitation_end,
                        ramp_duration_s=a.ramp_duration_s,
                        fascicle_length_norm=a.fascicle_length_norm,
-                       output_interval_s=_dt(a, 1e-3), relative_tolerance=a.rtol))
+                       output_interval_s=_dt(a, "ramp"), relative_tolerance=a.rtol))
 
 
 def cmd_workloop(a):
@@ -161,7 +196,7 @@ def cmd_workloop(a):
     _report(a, mu.workloop(frequency_Hz=a.frequency_Hz, amplitude_L0=a.amplitude_L0,
                            excitation=a.excitation, onset_phase=a.onset_phase, duty=a.duty,
                            cycles=a.cycles, fascicle_length_norm=a.fascicle_length_norm,
-                           output_interval_s=_dt(a, 5e-4), relative_tolerance=a.rtol))
+                           output_interval_s=_dt(a, "workloop"), relative_tolerance=a.rtol))
 
 
 def cmd_curves(a):
@@ -178,60 +213,65 @@ def cmd_curves(a):
 
 
 def add_parsers(sub) -> None:
-    mp = sub.add_parser("muscle", help="virtual experiments on one energetic muscle")
+    mp = sub.add_parser("muscle", help="virtual experiments on one energetic muscle",
+                        description="Virtual experiments on one energetic muscle (docs/cli.md).",
+                        formatter_class=HelpFormatter)
     msub = mp.add_subparsers(dest="experiment", required=True)
 
     def experiment(name, func, help_):
-        p = msub.add_parser(name, help=help_, description=help_)
+        p = msub.add_parser(name, help=help_, description=help_, formatter_class=HelpFormatter)
         _add_muscle_options(p)
-        _add_output_options(p)
+        _add_output_options(p, name)
         p.set_defaults(func=func)
-        return p
+        return p.add_argument_group(f"{name} experiment")
 
-    p = msub.add_parser("info", help="the muscle's parameters and derived quantities")
+    p = msub.add_parser("info", help="the muscle's parameters and derived quantities",
+                        description="The muscle's parameters and derived quantities.", formatter_class=HelpFormatter)
     _add_muscle_options(p)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print them as JSON instead of the table")
     p.set_defaults(func=cmd_info)
 
-    p = experiment("isometric", cmd_isometric,
-                   "constant excitation at fixed length, from rest to steady state")
-    p.add_argument("--excitation", type=float, default=1.0, help="0..1 (default 1)")
-    p.add_argument("--fascicle-length-norm", type=float, default=1.0,
-                   help="steady fascicle length in L0 (default 1)")
-    p.add_argument("--duration-s", type=float, default=1.5)
+    g = experiment("isometric", cmd_isometric, "constant excitation at fixed length, from rest to steady state")
+    g.add_argument("--excitation", type=float, default=1.0, help="excitation U, 0..1")
+    g.add_argument("--fascicle-length-norm", type=float, default=1.0,
+                   help="fascicle length once steady (L0), which fixes the musculotendon length")
+    g.add_argument("--duration-s", type=float, default=1.5, help="simulated time from rest (s)")
 
-    p = experiment("isovelocity", cmd_isovelocity,
+    g = experiment("isovelocity", cmd_isovelocity,
                    "constant-velocity shortening (negative) or lengthening under constant excitation")
-    p.add_argument("--velocity-L0-per-s", type=float, default=-1.0,
-                   help="musculotendon velocity in L0/s, negative = shortening (default -1)")
-    p.add_argument("--excitation", type=float, default=1.0)
-    p.add_argument("--fascicle-length-norm", type=float, default=1.0,
-                   help="fascicle length at which the summary is taken (default 1)")
-    p.add_argument("--excursion-L0", type=float, default=0.3)
-    p.add_argument("--hold-s", type=float, default=1.0)
+    g.add_argument("--velocity-L0-per-s", type=float, default=-1.0,
+                   help="musculotendon velocity (L0/s), negative = shortening")
+    g.add_argument("--excitation", type=float, default=1.0, help="constant excitation U, 0..1")
+    g.add_argument("--fascicle-length-norm", type=float, default=1.0,
+                   help="fascicle length at which the summary is taken (L0); the movement is centred on it")
+    g.add_argument("--excursion-L0", type=float, default=0.3,
+                   help="distance of the constant-velocity movement (L0)")
+    g.add_argument("--hold-s", type=float, default=1.0,
+                   help="isometric hold before the movement, while the excitation builds force (s)")
 
-    p = experiment("ramp", cmd_ramp, "slow excitation ramp at fixed length: force vs excitation")
-    p.add_argument("--excitation-start", type=float, default=0.0)
-    p.add_argument("--excitation-end", type=float, default=1.0)
-    p.add_argument("--ramp-duration-s", type=float, default=10.0)
-    p.add_argument("--fascicle-length-norm", type=float, default=1.0)
+    g = experiment("ramp", cmd_ramp, "slow excitation ramp at fixed length: force vs excitation")
+    g.add_argument("--excitation-start", type=float, default=0.0, help="excitation at the ramp's start, 0..1")
+    g.add_argument("--excitation-end", type=float, default=1.0, help="excitation at the ramp's end, 0..1")
+    g.add_argument("--ramp-duration-s", type=float, default=10.0,
+                   help="duration of the linear rise (s), between holds at the start and end excitations")
+    g.add_argument("--fascicle-length-norm", type=float, default=1.0,
+                   help="steady fascicle length at the end excitation (L0), which fixes the musculotendon length")
 
-    p = experiment("workloop", cmd_workloop,
-                   "sinusoidal length change with a periodic excitation pulse")
-    p.add_argument("--frequency-Hz", type=float, default=1.0)
-    p.add_argument("--amplitude-L0", type=float, default=0.25,
-                   help="musculotendon length amplitude in L0 (default 0.25)")
-    p.add_argument("--excitation", type=float, default=0.5, help="pulse height (default 0.5)")
-    p.add_argument("--onset-phase", type=float, default=-0.05,
-                   help="pulse onset as a fraction of the cycle, (-0.5, 0.5] (default -0.05)")
-    p.add_argument("--duty", type=float, default=0.5,
-                   help="pulse duration as a fraction of the cycle (default 0.5)")
-    p.add_argument("--cycles", type=int, default=4)
-    p.add_argument("--fascicle-length-norm", type=float, default=1.0,
-                   help="passive fascicle length at the mean length (default 1)")
+    g = experiment("workloop", cmd_workloop, "sinusoidal length change with a periodic excitation pulse")
+    g.add_argument("--frequency-Hz", type=float, default=1.0, help="cycle frequency (Hz)")
+    g.add_argument("--amplitude-L0", type=float, default=0.25, help="musculotendon length amplitude (L0)")
+    g.add_argument("--excitation", type=float, default=0.5, help="pulse height, 0..1")
+    g.add_argument("--onset-phase", type=float, default=-0.05,
+                   help="pulse onset, a fraction of the cycle in (-0.5, 0.5]; negative = before the length maximum")
+    g.add_argument("--duty", type=float, default=0.5, help="pulse duration, a fraction of the cycle")
+    g.add_argument("--cycles", type=int, default=4, help="cycles simulated; the summary covers the last")
+    g.add_argument("--fascicle-length-norm", type=float, default=1.0,
+                   help="passive fascicle length at the mean musculotendon length (L0)")
 
-    p = msub.add_parser("curves", help="draw the model's characteristic curves as PNGs")
+    p = msub.add_parser("curves", help="draw the model's characteristic curves as PNGs",
+                        description="Draw the model's characteristic curves as PNGs (docs/muscle_model.md).",
+                        formatter_class=HelpFormatter)
     p.add_argument("--out", required=True, help="output directory (created if missing)")
     p.add_argument("--quick", action="store_true", help="coarser curves, fewer motor units")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print the written files as JSON")
     p.set_defaults(func=cmd_curves)

@@ -5,7 +5,7 @@ import dataclasses
 import os
 import sys
 
-from .common import CliError, check_out_dir, dumps
+from .common import CliError, HelpFormatter, check_out_dir, dumps, help_text
 
 EXIT_BEYOND_TOLERANCE = 1
 
@@ -104,66 +104,154 @@ def _ga_option(text: str):
     return name, value
 
 
+#: The optimizers' names in the help.
+OPTIMIZER_NAMES = {"cmaes": "CMA-ES", "ga": "GA"}
+#: What each preset is for; the help adds how it runs from its settings (vo2sim.predict.PRESETS),
+#: and lists any preset missing here by its settings alone.
+PRESET_PURPOSES = {
+    "quick": "a few minutes",
+    "converged": "restarts to a converged answer (docs/predict.md)",
+    "reference": "the long run that defines the best known rates",
+    "paper": "the study's protocol",
+}
+
+
+def describe_preset(name: str, s) -> str:
+    """One preset for --preset's help: its purpose and how its settings run a load."""
+    opt = OPTIMIZER_NAMES.get(s.optimizer, s.optimizer)
+    if s.strategy == "converged":
+        how = f"up to {s.trials} {opt} restarts per load, then a refinement"
+    else:
+        how = f"{'one' if s.trials == 1 else s.trials} {opt} trial{'' if s.trials == 1 else 's'} per load"
+    purpose = PRESET_PURPOSES.get(name)
+    return f"{name}: {purpose}, {how}" if purpose else f"{name}: {how}"
+
+
+def _show(v) -> str:
+    if isinstance(v, (tuple, list)):
+        return ",".join(_show(x) for x in v)
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def preset_default(presets, field, show=_show) -> str:
+    """ "default: the preset's (quick 1, converged 4, ...)" for a setting the presets give, from
+    the presets themselves; "default: V, every preset's" when they agree. `field` is a
+    PredictSettings field, or a function of the settings giving the value shown."""
+    get = field if callable(field) else (lambda s: getattr(s, field))
+    values = [(name, show(get(s))) for name, s in presets.items()]
+    if len({v for _, v in values}) == 1:
+        return help_text(f"default: {values[0][1]}, every preset's")
+    return help_text("default: the preset's (" + ", ".join(f"{n} {v}" for n, v in values) + ")")
+
+
+def preset_population(s) -> str:
+    """A preset's population: its own, else its optimizer's default (the converged strategy's
+    first restart: CMA-ES's in the quadriceps' 12 parameters, growing per restart)."""
+    from ..optimize.cmaes import default_population as cmaes_population
+    from ..optimize.ga import default_population as ga_population
+    if s.strategy == "converged":
+        return f"{s.population_size or cmaes_population(12)} growing per restart"
+    if s.population_size is not None:
+        return str(s.population_size)
+    return str((ga_population if s.optimizer == "ga" else cmaes_population)(12 if s.quadriceps_only else 39))
+
+
+def _ga_options_text(v) -> str:
+    return "none (MATLAB's defaults)" if not v else " ".join(f"{k}={_show(x)}" for k, x in v)
+
+
 def add_parsers(sub) -> None:
-    from ..predict import PRESETS, STARTS, STRATEGIES
+    from ..evaluate import DEFAULT_WORKER_TIMEOUT_S
+    from ..optimize.cmaes import default_population as cmaes_population
+    from ..optimize.ga import default_population as ga_population
+    from ..predict import MAX_SEED, PRESETS, STARTS, STRATEGIES
+    P = PRESETS
+
+    def d(field, show=_show):
+        return preset_default(P, field, show)
+
     p = sub.add_parser("predict", help="predict metabolic rate and VO2 at ergometer loads (the study's pipeline)",
                        description="Optimize the muscle excitations at each load (several trials), pick the "
-                                   "lowest-energy acceptable one, convert to VO2; write results.json and report.html.")
-    p.add_argument("--preset", choices=sorted(PRESETS), default="quick",
-                   help="quick: about 8 min, one CMA-ES trial per load (continuation start); paper: the study's 10 trials")
+                                   "lowest-energy acceptable one, convert to VO2; write results.json and report.html. "
+                                   "Optimizer settings left out take the --preset's values.", formatter_class=HelpFormatter)
+    p.add_argument("--preset", choices=sorted(P), default="quick",
+                   help=help_text("; ".join(describe_preset(n, s) for n, s in P.items())))
     p.add_argument("--out", required=True, help="output directory (results.json, report.html, checkpoints/)")
-    p.add_argument("--loads", default=None, help="comma-separated loads in W (default: the study's 0,11,23.5,35.5,47)")
-    p.add_argument("--trials", type=int, default=None, help="trials per load")
-    p.add_argument("--optimizer", choices=["cmaes", "ga"], default=None)
-    p.add_argument("--cost", choices=["constrained", "weighted"], default=None)
-    p.add_argument("--energy-weight", type=float, default=None, help="Ew of the weighted cost (deg^2 s per W)")
-    p.add_argument("--population-size", type=int, default=None)
-    p.add_argument("--max-generations", type=int, default=None)
-    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--loads", default=None, metavar="W,W,...",
+                   help="comma-separated ergometer loads (W; " + d("loads_W") + ")")
+    p.add_argument("--trials", type=int, default=None,
+                   help="trials per load; with --strategy converged, the most restarts (" + d("trials") + ")")
+    p.add_argument("--optimizer", choices=["cmaes", "ga"], default=None,
+                   help="cmaes: CMA-ES, a local search that suits a good start; ga: the MATLAB-style genetic "
+                        "algorithm of the study (" + d("optimizer") + ")")
+    p.add_argument("--cost", choices=["constrained", "weighted"], default=None,
+                   help="constrained: acceptable motions (movement error <= 5 deg^2 s per cycle) ranked by "
+                        "metabolic rate, the others behind them by movement error; weighted: the study's movement "
+                        "error + Ew x metabolic rate, Ew from --energy-weight (" + d("cost") + ")")
+    p.add_argument("--energy-weight", type=float, default=None,
+                   help="Ew of the weighted cost (deg^2 s per W; " + d("energy_weight") + ")")
+    p.add_argument("--population-size", type=int, default=None,
+                   help="individuals per generation (" + d(preset_population) + "; a preset that sets none leaves it "
+                        f"to the optimizer: GA {ga_population(39)}, CMA-ES {cmaes_population(39)} in 39 parameters)")
+    p.add_argument("--max-generations", type=int, default=None,
+                   help="generations per trial, at most (" + d("max_generations") + ")")
+    p.add_argument("--seed", type=int, default=None,
+                   help=f"run seed, 0..{MAX_SEED}; every trial's seed is derived from it (" + d("seed") + ")")
     p.add_argument("--start", choices=list(STARTS), default=None,
                    help="random; typical (the built-in set); continuation (the best at this load of the typical "
                         "set, the finished loads' winners and the interpolation between the finished neighbours' "
-                        "winners; loads visited from the typical set's best outward, docs/predict.md)")
+                        "winners; loads visited from the typical set's best outward, docs/predict.md) ("
+                        + d("start") + ")")
     p.add_argument("--sigma0", type=float, default=None,
-                   help="CMA-ES initial step, a fraction of each parameter's range in (0, 1] (default 0.25; the "
-                        "quick preset 0.05)")
+                   help="CMA-ES initial step, a fraction of each parameter's range in (0, 1] (" + d("sigma0") + ")")
     p.add_argument("--ga-option", action="append", default=None, metavar="NAME=VALUE",
                    help="a MATLAB ga option for --optimizer ga (repeatable): crossover_fraction, crossover "
                         "(scattered|intermediate), intermediate_ratio, mutation (adaptfeasible|gaussian), "
                         "gaussian_scale, gaussian_shrink, elite_count, stall_generations, function_tolerance, "
-                        "fitness_limit, time_limit_s (docs/predict.md)")
+                        "fitness_limit, time_limit_s (docs/predict.md; " + d("ga_options", _ga_options_text) + ")")
     p.add_argument("--strategy", choices=list(STRATEGIES), default=None,
                    help="trials: independent trials of max-generations each; converged: CMA-ES restarts in the "
-                        "quadriceps' 12 parameters until two agree, then a refinement in all 39 (docs/predict.md)")
+                        "quadriceps' 12 parameters until two agree, then a refinement in all 39 (docs/predict.md; "
+                        + d("strategy") + ")")
     p.add_argument("--stall-generations", type=int, default=None, metavar="N",
                    help="stop a CMA-ES run when its best cost improved by less than --stall-tolerance in N "
-                        "generations (0: never; converged preset 50)")
+                        "generations (0: never; " + d("stall_generations") + ")")
     p.add_argument("--stall-tolerance", type=float, default=None, metavar="FRACTION",
-                   help="the stagnation rule's improvement, a fraction of the best cost (converged preset 0.005)")
+                   help="the stagnation rule's improvement, a fraction of the best cost ("
+                        + d("stall_tolerance") + ")")
     p.add_argument("--restart-agreement", type=float, default=None, metavar="FRACTION",
                    help="converged: stop restarting when the two best acceptable rates agree within this fraction "
-                        "(converged preset 0.005; 0: run every restart)")
+                        "(0: run every restart; " + d("restart_agreement") + ")")
     p.add_argument("--restart-population-growth", type=float, default=None, metavar="FACTOR",
-                   help="converged: each restart's population is the last one's times FACTOR (2: IPOP; 1: same size)")
+                   help="converged: each restart's population is the last one's times FACTOR (2: IPOP; 1: same "
+                        "size; " + d("restart_population_growth") + ")")
     p.add_argument("--refine-sigma0", type=float, default=None, metavar="FRACTION",
-                   help="converged: the all-muscle refinement's first step, a fraction of each range (0.02)")
-    p.add_argument("--cycles", type=int, default=None, help="cycles per simulation (default 4, the last averaged)")
+                   help="converged: the all-muscle refinement's first step, a fraction of each range ("
+                        + d("refine_sigma0") + ")")
+    p.add_argument("--cycles", type=int, default=None,
+                   help="cycles per simulation from rest, the last averaged (" + d("num_cycles") + ")")
     p.add_argument("--quadriceps-only", action="store_true", help="12 free parameters, the other muscles unexcited")
-    p.add_argument("--model", default=None, help="knee model file")
+    p.add_argument("--model", default=None, metavar="FILE",
+                   help="knee model file (default: the built-in tsianos2016_knee)")
     p.add_argument("--energetics", default=None, metavar="MODEL_OR_SET",
                    help="the energetics the optimizer minimizes and VO2 is predicted from: tsianos2012 (the "
                         "default human set), umberger2010, bhargava2004, uchida2016 (established models computed "
-                        "from the same muscle states), or a Tsianos 2012 coefficient set (built-in name or JSON file)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://127.0.0.1:8786")
+                        "from the same muscle states), or a Tsianos 2012 coefficient set (built-in name or JSON "
+                        "file) (default: tsianos2012)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: none, all local cores)")
     p.add_argument("--worker-timeout-s", type=float, default=None, metavar="S",
                    help="with --scheduler: give up when no Dask worker has joined, or none is left, for S seconds "
-                        "(default 60); the checkpoints are kept for --resume")
+                        f"(default: {DEFAULT_WORKER_TIMEOUT_S:g}); the checkpoints are kept for --resume")
     p.add_argument("--resume", action="store_true", help="continue the run whose checkpoints are in --out")
     p.add_argument("--compare", default=None, metavar="BASELINE.json",
-                   help="compare with a baseline results.json; exit 1 beyond the tolerances")
-    p.add_argument("--no-report", action="store_true")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
-    p.add_argument("--json", action="store_true")
+                   help="compare with a baseline results.json; exit 1 beyond the tolerances (default: no comparison)")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--json", action="store_true",
+                   help="print the results' path and the per-load predictions as JSON (docs/cli.md)")
     p.set_defaults(func=cmd_predict)
 
 
@@ -188,9 +276,10 @@ def add_compare_parser(sub) -> None:
     p = sub.add_parser("compare-energetics", help="compare predictions made with different energetics models",
                        description="Line up vo2sim predict results made with different --energetics, price every "
                                    "run's winning motions with every model, and say where the models differ; "
-                                   "write comparison.json and comparison.html.")
+                                   "write comparison.json and comparison.html.", formatter_class=HelpFormatter)
     p.add_argument("results", nargs="+", help="results.json files or the directories holding them")
-    p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--out", required=True, help="output directory (comparison.json, comparison.html)")
+    p.add_argument("--json", action="store_true",
+                   help="print the output paths and the per-load differences as JSON (docs/cli.md)")
     p.set_defaults(func=_cmd_compare)
 

@@ -5,8 +5,8 @@ import dataclasses
 import os
 import sys
 
-from .common import CliError, check_out_dir, dumps
-from .predict import worker_timeout
+from .common import CliError, HelpFormatter, check_out_dir, dumps
+from .predict import preset_default, preset_population, worker_timeout
 
 
 def _cmd(a) -> None:
@@ -49,23 +49,36 @@ def _cmd(a) -> None:
 
 
 def add_parsers(sub) -> None:
-    from ..sensitivity import CASES, SENSITIVITY_PRESETS
+    from ..evaluate import DEFAULT_WORKER_TIMEOUT_S
+    from ..sensitivity import CASES, SENSITIVITY_LOADS_W, SENSITIVITY_PRESETS
+    P = SENSITIVITY_PRESETS
+    loads = ", ".join(f"{x:g}" for x in SENSITIVITY_LOADS_W)
     p = sub.add_parser("sensitivity", help="the study's sensitivity analysis: one input at a time, re-optimized",
                        description="Perturb hip flexion, the knee range and the quadriceps' configuration one at a time, "
-                                   "re-optimize and re-predict VO2 at 0, 11 and 23.5 W; write sensitivity.json and "
-                                   "sensitivity.html. Cases: " + ", ".join(c.name for c in CASES) + ".")
-    p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--preset", choices=sorted(SENSITIVITY_PRESETS), default="quick")
-    p.add_argument("--cases", default=None, help="comma-separated case names (default: all; nominal is always run)")
-    p.add_argument("--trials", type=int, default=None)
-    p.add_argument("--max-generations", type=int, default=None)
-    p.add_argument("--population-size", type=int, default=None)
-    p.add_argument("--cycles", type=int, default=None)
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://127.0.0.1:8786")
+                                   f"re-optimize and re-predict VO2 at {loads} W; write sensitivity.json and "
+                                   "sensitivity.html. Cases: " + ", ".join(c.name for c in CASES) + ".",
+                       formatter_class=HelpFormatter)
+    p.add_argument("--out", required=True, help="output directory (sensitivity.json, sensitivity.html, cases/)")
+    p.add_argument("--preset", choices=sorted(P), default="quick",
+                   help=f"the vo2sim predict preset of that name (see its --help), at {loads} W")
+    p.add_argument("--cases", default=None, metavar="NAME,NAME,...",
+                   help="comma-separated case names (default: all; nominal is always run)")
+    p.add_argument("--trials", type=int, default=None,
+                   help="trials per load; with the converged strategy, the most restarts (" + preset_default(P, "trials")
+                        + ")")
+    p.add_argument("--max-generations", type=int, default=None,
+                   help="generations per trial, at most (" + preset_default(P, "max_generations") + ")")
+    p.add_argument("--population-size", type=int, default=None,
+                   help="individuals per generation (" + preset_default(P, preset_population) + ")")
+    p.add_argument("--cycles", type=int, default=None,
+                   help="cycles per simulation from rest, the last averaged (" + preset_default(P, "num_cycles") + ")")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: none, all local cores)")
     p.add_argument("--worker-timeout-s", type=float, default=None, metavar="S",
                    help="with --scheduler: give up when no Dask worker has joined, or none is left, for S seconds "
-                        "(default 60); the checkpoints are kept for --resume")
+                        f"(default: {DEFAULT_WORKER_TIMEOUT_S:g}); the checkpoints are kept for --resume")
     p.add_argument("--resume", action="store_true", help="continue a killed run: finished cases are read, not redone")
-    p.add_argument("--quiet", action="store_true")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--json", action="store_true",
+                   help="print the output paths and every case's per-load VO2 as JSON")
     p.set_defaults(func=_cmd)

@@ -13,26 +13,32 @@ from typing import Any, Dict, Optional
 import numpy as np
 
 from .. import _core
-from .common import CliError, dumps, write_atomically
+from .common import CliError, HelpFormatter, dumps, write_atomically
 
 #: The benchmark's excitation set (scripts/models/find_typical_excitation.py).
 TYPICAL_SET = "models/excitations/typical_knee_extension.json"
 
 
 def _add_task_options(p) -> None:
-    g = p.add_argument_group("task")
-    g.add_argument("--model", default=None, help="knee model file (default: the built-in tsianos2016_knee)")
-    g.add_argument("--energetics", default=None,
-                   help="built-in coefficient set (tsianos2012_human, tsianos2012_human_barclay96, tsianos2012_transcribed) or JSON file")
-    g.add_argument("--load-W", type=float, default=0.0, help="ergometer load P_erg (W, default 0)")
-    g.add_argument("--cycles", type=int, default=None, help="cycles simulated from rest (default 4)")
-    g.add_argument("--averaging-cycle", type=int, default=-1, help="cycle averaged, 0-based (default -1: the last)")
-    g.add_argument("--integrator", default="cvode", choices=["cvode", "cpodes", "rkmerson"])
     from ..task import DEFAULT_SETTINGS
+    g = p.add_argument_group("task")
+    g.add_argument("--model", default=None, metavar="FILE",
+                   help="knee model file (default: the built-in tsianos2016_knee)")
+    g.add_argument("--energetics", default=None, metavar="SET",
+                   help="Tsianos 2012 coefficient set: built-in " + ", ".join(_core.Tsianos2012Energetics.builtin_names())
+                        + f", or a JSON file (default: {_core.Tsianos2012Energetics.default().name})")
+    g.add_argument("--load-W", type=float, default=0.0, help="ergometer load P_erg (W)")
+    g.add_argument("--cycles", type=int, default=None,
+                   help=f"cycles simulated from rest (default: the task's, {DEFAULT_SETTINGS['num_cycles']})")
+    g.add_argument("--averaging-cycle", type=int, default=-1,
+                   help="the cycle whose means are reported, 0-based; -1: the last")
+    g.add_argument("--integrator", default="cvode", choices=["cvode", "cpodes", "rkmerson"],
+                   help="cvode: SUNDIALS CVODE (BDF, Newton; stops exactly at pulse edges and path switches; "
+                        "--rtol); cpodes, rkmerson: Simbody's CPodes and Runge-Kutta-Merson (--accuracy)")
     g.add_argument("--rtol", type=float, default=None, help="CVODE relative and absolute tolerance "
-                   f"(default {DEFAULT_SETTINGS['relative_tolerance']:g})")
+                   f"(default: the task's, {DEFAULT_SETTINGS['relative_tolerance']:g})")
     g.add_argument("--accuracy", type=float, default=None,
-                   help=f"accuracy of cpodes and rkmerson (default {DEFAULT_SETTINGS['accuracy']:g})")
+                   help=f"accuracy of cpodes and rkmerson (default: the task's, {DEFAULT_SETTINGS['accuracy']:g})")
 
 
 def _settings(a) -> Dict[str, Any]:
@@ -66,7 +72,7 @@ def cmd_simulate(a):
         return
     err = r.movement_error_deg2s_per_cycle
     print(f"knee task at {r.ergometer_load_W:g} W, {len(err)} cycles from rest; cycle {r.averaging_cycle} averaged")
-    print(f"  movement error per cycle (deg^2 s): " + ", ".join(f"{e:.2f}" for e in err) +
+    print("  movement error per cycle (deg^2 s): " + ", ".join(f"{e:.2f}" for e in err) +
           ("  (acceptable: <= 5)" if r.acceptable else "  (not acceptable: > 5)"))
     print(f"  metabolic rate {r.metabolic_rate_W:.2f} W: activation {r.activation_W:.2f}, cross-bridge "
           f"{r.cross_bridge_W:.2f}, recovery {r.recovery_W:.2f}")
@@ -231,38 +237,45 @@ def cmd_bench(a):
 
 
 def add_parsers(sub) -> None:
+    from ..task import DEFAULT_SETTINGS
     p = sub.add_parser("simulate", help="one muscle-driven simulation of the knee task",
                        description="Simulate the knee task from rest with pulse excitations; "
-                                   "prints a summary (--json: docs/cli.md).")
+                                   "prints a summary (--json: docs/cli.md).", formatter_class=HelpFormatter)
     _add_task_options(p)
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--params", metavar="FILE.json",
-                     help='{"parameters": [39 or 12]} or {"pulses": {"VL": {"amplitude", "phase_s", "duration_s"}}}')
+                     help='the excitation set: {"parameters": [39 or 12]} or {"pulses": {"VL": {"amplitude", '
+                          '"phase_s", "duration_s"}}} (docs/cli.md)')
     src.add_argument("--zero", action="store_true", help="no excitation: the passive leg")
-    p.add_argument("--output-interval-s", type=float, default=0.01, help="time-series sampling (default 0.01)")
+    p.add_argument("--output-interval-s", type=float, default=0.01, help="sampling interval of the time series (s)")
     p.add_argument("--no-series", action="store_true", help="summaries only, no time series in the JSON")
-    p.add_argument("--out", metavar="FILE.json", help="also write the JSON summary to FILE")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--out", metavar="FILE.json", help="also write the JSON summary to FILE (default: not written)")
+    p.add_argument("--json", action="store_true", help="print the JSON summary (docs/cli.md) instead of the table")
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("bench", help="speed and accuracy of the simulation engine",
                        description="Real-time factor of the 13-muscle knee task on one core at a typical "
                                    "excitation set, the engine's accuracy bar against 1e-9 references (the typical set, "
                                    "sets from the optimizer's bounds, a population's ranking; vo2sim.benchmarks.accuracy), "
-                                   "batch throughput on all cores, and OpenSim 4.6 as the baseline when installed.")
-    p.add_argument("--params", default=None, metavar="FILE.json", help="excitation set (default: the typical set)")
-    p.add_argument("--load-W", type=float, default=23.5)
-    p.add_argument("--cycles", type=int, default=None, help="cycles per simulation (default: the task's, 4)")
+                                   "batch throughput on all cores, and OpenSim 4.6 as the baseline when installed.",
+                       formatter_class=HelpFormatter)
+    p.add_argument("--params", default=None, metavar="FILE.json",
+                   help=f"excitation set (default: the typical set, {TYPICAL_SET})")
+    p.add_argument("--load-W", type=float, default=23.5, help="ergometer load P_erg (W)")
+    p.add_argument("--cycles", type=int, default=None,
+                   help=f"cycles per simulation (default: the task's, {DEFAULT_SETTINGS['num_cycles']})")
     p.add_argument("--repeats", type=int, default=3, help="timed repetitions; the median is reported")
-    p.add_argument("--batch-sets", type=int, default=16, help="parameter sets of the batch throughput test (default 16)")
+    p.add_argument("--batch-sets", type=int, default=16, help="parameter sets of the batch throughput test")
     p.add_argument("--accuracy-sets", type=int, default=20,
                    help="sets of the accuracy bar besides the typical set, half drawn uniformly from the optimizer's "
-                        "bounds and half near acceptable kinematics (default 20; 0: the typical set only)")
+                        "bounds and half near acceptable kinematics (0: the typical set only)")
     p.add_argument("--population", type=int, default=50,
-                   help="size of the population whose ranking is compared with the reference's (default 50; 0: none)")
-    p.add_argument("--osim", default=None, help="gait2392_thelen2003muscle.osim for the OpenSim baseline")
+                   help="size of the population whose ranking is compared with the reference's (0: none)")
+    p.add_argument("--osim", default=None, metavar="FILE",
+                   help="gait2392_thelen2003muscle.osim for the OpenSim baseline (default: $VO2SIM_GAIT2392_OSIM, "
+                        "else ../shared/reference/osim/gait2392_thelen2003muscle.osim)")
     p.add_argument("--opensim-excitation", type=float, default=0.2,
-                   help="constant excitation of the side-by-side run (default 0.2)")
-    p.add_argument("--no-opensim", action="store_true")
-    p.add_argument("--json", action="store_true")
+                   help="constant excitation of every muscle in the side-by-side run with OpenSim, 0..1")
+    p.add_argument("--no-opensim", action="store_true", help="skip the OpenSim 4.6 baseline")
+    p.add_argument("--json", action="store_true", help="print the results as JSON (docs/cli.md) instead of the table")
     p.set_defaults(func=cmd_bench)

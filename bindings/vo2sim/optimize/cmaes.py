@@ -31,8 +31,8 @@ import numpy as np
 
 from ..checks import is_integer, require_number
 from .common import (Bounds, Clock, GenerationRecord, Objective, OptimizationResult, OptimizerError,
-                     append_record, check_population_size, check_max_generations, evaluate, read_checkpoint,
-                     write_json_atomically)
+                     append_record, check_population_size, check_max_generations, evaluate, read_checkpoint)
+from ..files import write_json_atomically
 
 CHECKPOINT_KIND = "vo2sim.cmaes"
 

@@ -1,13 +1,10 @@
 """What every optimizer shares: bounds, the batch objective, generation records, results and
-atomic checkpoints."""
+checkpoints (written atomically, vo2sim.files)."""
 from __future__ import annotations
 
 import dataclasses
-import json
-import os
-import tempfile
 import time
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -151,52 +148,6 @@ def evaluate(objective: Objective, X: np.ndarray) -> Tuple[np.ndarray, Dict[str,
         raise OptimizerError(f"objective: returned {costs.shape} costs for {X.shape[0]} points")
     costs = np.where(np.isnan(costs), np.inf, costs)  # a failed evaluation ranks last
     return costs, {k: np.asarray(v, dtype=float) for k, v in extras.items()}
-
-
-def write_json_atomically(path: str, doc: Any) -> None:
-    """Write JSON so that the file either appears whole or not at all (a kill -9 leaves the
-    previous version)."""
-    write_text_atomically(path, json.dumps(doc, allow_nan=False))
-
-
-def write_text_atomically(path: str, text: str) -> None:
-    """Write a text file so that it either appears whole or not at all."""
-    write_bytes_atomically(path, text.encode("utf-8"))
-
-
-def write_bytes_atomically(path: str, data: bytes) -> None:
-    """Write a file so that it either appears whole or not at all: into a temporary file beside
-    it, synced, then renamed over it. A failure (no permission, a full disk) is an OSError that
-    names `path`, never the temporary file, and leaves nothing behind."""
-    directory = os.path.dirname(os.path.abspath(path)) or "."
-    tmp = None
-    try:
-        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".vo2sim-", suffix=".tmp")
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
-        os.replace(tmp, path)
-    except OSError as e:
-        _discard(tmp)
-        error = OSError(f"cannot write {path}: {e.strerror or e}")
-        error.errno = e.errno
-        raise error from None
-    except BaseException:
-        _discard(tmp)
-        raise
-
-
-def _discard(tmp: Optional[str]) -> None:
-    if tmp is not None and os.path.exists(tmp):
-        os.unlink(tmp)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def read_checkpoint(path: str, kind: str) -> dict:

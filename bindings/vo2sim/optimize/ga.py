@@ -39,8 +39,8 @@ import numpy as np
 
 from ..checks import is_integer, require_number
 from .common import (MAX_GENERATIONS, Bounds, Clock, GenerationRecord, Objective, OptimizationResult, OptimizerError,
-                     append_record, check_max_generations, check_population_size, evaluate, read_checkpoint,
-                     write_json_atomically)
+                     append_record, check_max_generations, check_population_size, evaluate, read_checkpoint)
+from ..files import write_json_atomically
 
 CROSSOVERS = ("scattered", "intermediate")
 MUTATIONS = ("adaptfeasible", "gaussian")

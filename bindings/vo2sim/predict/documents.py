@@ -1,0 +1,106 @@
+"""The documents vo2sim predict writes: a finished trial (checkpoints/loadL_trialT.done.json and
+results.json's loads[].trials), a load's prediction (its winner re-simulated, with VO2, energies
+and time series) and the run's settings (vo2sim/schemas/, docs/data_files.md)."""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import List
+
+import numpy as np
+
+from .. import _core
+from ..evaluate import TaskSpec
+from ..study import ERROR_LIMIT_DEG2S, vo2_from_rates
+from ..task import DEFAULT_SETTINGS, QUADRICEPS
+from .continuation import continuation_rule_fields
+from .objective import _full_parameters
+from .settings import PredictSettings
+
+RESULTS_FORMAT = "vo2sim.predict_results"
+
+
+def best_trial(trials: List[dict]) -> dict:
+    """The lowest-energy acceptable trial, or, if none is acceptable, the closest to it."""
+    ok = [t for t in trials if t["acceptable"]]
+    if ok:
+        return min(ok, key=lambda t: t["metabolic_rate_W"])
+    return min(trials, key=lambda t: math.inf if t["movement_error_deg2s"] is None else t["movement_error_deg2s"])
+
+
+def _settings_doc(s: PredictSettings, spec: TaskSpec) -> dict:
+    d = dataclasses.asdict(s)
+    d["loads_W"] = list(s.loads_W)
+    d["model"] = spec.model
+    d["energetics"] = spec.energetics
+    d["established_energetics"] = spec.established
+    # A model variant (e.g. a sensitivity case) is recorded whole, so that the run can be
+    # re-simulated (compare-energetics) and a resume refuses another model.
+    d["model_json"] = spec.model_json
+    # The engine's numerical settings: a resume with other ones would mix numerics.
+    d["task_engine"] = {"vo2sim_version": _core.__version__, **DEFAULT_SETTINGS}
+    d.update(continuation_rule_fields(s))
+    return d
+
+
+def _trial_doc(task, s: PredictSettings, index: int, seed: int, res, wall: float) -> dict:
+    x = _full_parameters(task, res.x_best, s.quadriceps_only)
+    hist = res.history
+    picks = sorted({0, len(hist) // 2, len(hist) - 1})
+    return {"trial": index, "seed": seed, "cost": res.cost_best if math.isfinite(res.cost_best) else None,
+            "movement_error_deg2s": res.extras_best.get("movement_error_deg2s"),
+            "metabolic_rate_W": res.extras_best.get("metabolic_rate_W"),
+            "quadriceps_metabolic_rate_W": res.extras_best.get("quadriceps_metabolic_rate_W"),
+            "acceptable": bool(res.extras_best.get("movement_error_deg2s", math.inf) <= ERROR_LIMIT_DEG2S),
+            "parameters": x.tolist(), "evaluations": res.evaluations, "generations": res.generations,
+            "wall_time_s": wall, "stop_reason": res.stop_reason,
+            "best_cost_per_generation": [h.best_cost if math.isfinite(h.best_cost) else None for h in hist],
+            "cumulative_evaluations": [h.evaluations for h in hist],
+            "populations": [{"generation": hist[i].generation,
+                             "movement_error_deg2s": _nan_list(hist[i].extras.get("movement_error_deg2s")),
+                             "metabolic_rate_W": _nan_list(hist[i].extras.get("metabolic_rate_W"))} for i in picks]}
+
+
+def _nan_list(a) -> list:
+    return [] if a is None else [float(v) if np.isfinite(v) else None for v in a]
+
+
+def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], conversion: dict) -> dict:
+    win = best_trial(trials)  # none acceptable: the closest to acceptable, flagged
+    # The winner once more with its time series and per-muscle energies (for the report).
+    r = task.simulate(np.asarray(win["parameters"]), load_W=load, num_cycles=s.num_cycles, output_interval_s=0.01)
+    model = task.established_energetics
+    if model:
+        # The established model's energy (integrated in the simulation) is the prediction; its
+        # terms come from the fibre states sampled every 1 ms (docs/energetics_models.md).
+        from ..energetics_models import evaluate_task_result
+        fine = task.simulate(np.asarray(win["parameters"]), load_W=load, num_cycles=s.num_cycles,
+                             output_interval_s=1e-3)
+        terms = {k: v for k, v in evaluate_task_result(task, fine, models=(model,)).terms_W[model].items()
+                 if k != "total_W"}
+        rate = {c: m.established_metabolic_rate_W for c, m in r.per_muscle.items()}
+        total = r.established_metabolic_rate_W
+    else:
+        model = "tsianos2012"
+        terms = {"activation_W": r.activation_W, "cross_bridge_W": r.cross_bridge_W, "recovery_W": r.recovery_W}
+        rate = {c: m.metabolic_rate_W for c, m in r.per_muscle.items()}
+        total = r.metabolic_rate_W
+    quad = sum(rate[c] for c in QUADRICEPS)
+    pul, ke = vo2_from_rates(total, quad, conversion)
+    return {"load_W": load, "acceptable": win["acceptable"], "winning_trial": win["trial"],
+            "energetics_model": model, "metabolic_rate_W": total, "quadriceps_metabolic_rate_W": quad,
+            "tsianos2012_metabolic_rate_W": r.metabolic_rate_W, "terms_W": terms,
+            "vo2_pulmonary_rise_L_min": pul, "vo2_knee_extensors_L_min": ke,
+            "movement_error_deg2s_per_cycle": r.movement_error_deg2s_per_cycle.tolist(),
+            "ergometer_mean_power_W": r.ergometer_mean_power_W,
+            "activation_W": r.activation_W, "cross_bridge_W": r.cross_bridge_W, "recovery_W": r.recovery_W,
+            "per_muscle": {c: {"metabolic_rate_W": rate[c], "activation_W": m.activation_W,
+                               "cross_bridge_W": m.cross_bridge_W, "recovery_W": m.recovery_W}
+                           for c, m in r.per_muscle.items()},
+            "parameters": win["parameters"],
+            "series": {"time_s": r.time_s.tolist(), "knee_angle_deg": r.knee_angle_deg.tolist(),
+                       "target_angle_deg": r.target_angle_deg.tolist(),
+                       "excitation": {c: m.excitation.tolist() for c, m in r.per_muscle.items()}},
+            "trials": trials}
+
+

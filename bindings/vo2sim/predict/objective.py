@@ -1,0 +1,138 @@
+"""One optimization trial at one load: the cost of a population (the constrained or the weighted
+form of the study's), the trial's free parameters and bounds, and the optimizer run."""
+from __future__ import annotations
+
+import math
+from typing import Callable, List, Optional
+
+import numpy as np
+
+from .. import _core
+from ..optimize import CMAES, Bounds, CMAOptions, GAOptions, GeneticAlgorithm, GenerationRecord
+from ..study import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, constrained_cost
+from ..task import QUADRICEPS
+from .settings import PredictSettings
+
+class _Objective:
+    """Population -> costs, with the study's measures kept for the report."""
+
+    def __init__(self, evaluate, settings: PredictSettings, load: float, quad_columns: List[int]):
+        self.evaluate, self.s, self.load, self.quad = evaluate, settings, load, quad_columns
+        self.first_error: Optional[str] = None  # of a failed simulation, for the message if all fail
+
+    def __call__(self, X: np.ndarray):
+        r = self.evaluate(X, {"load_W": self.load, "num_cycles": self.s.num_cycles})
+        err = r["movement_error"][:, -1]
+        E = r["metabolic_rate_W"]
+        Eq = r["muscle_metabolic_rate_W"][:, self.quad].sum(axis=1)
+        ok = r["status"] == 0
+        if self.first_error is None and not ok.all():
+            self.first_error = r["errors"][int(np.argmin(ok))]
+        if self.s.cost == "weighted":
+            cost = err + self.s.energy_weight * E
+        else:
+            cost = constrained_cost(err, E)
+        cost = np.where(ok, cost, np.inf)
+        return cost, {"movement_error_deg2s": np.where(ok, err, np.nan), "metabolic_rate_W": np.where(ok, E, np.nan),
+                      "quadriceps_metabolic_rate_W": np.where(ok, Eq, np.nan),
+                      "ergometer_mean_power_W": np.where(ok, r["ergometer_mean_power_W"], np.nan)}
+
+
+class _RememberingEvaluator:
+    """An evaluator that simulates each (set, settings) once and answers repeats from memory;
+    the simulations are deterministic, so a remembered answer is the one a repeat would give.
+    Used for choosing continuation starts, which score the typical set at every load for the
+    order and again as a candidate."""
+
+    def __init__(self, evaluate):
+        self.evaluate, self.known = evaluate, {}
+
+    def __call__(self, X: np.ndarray, settings: dict) -> dict:
+        X = np.asarray(X, dtype=float)
+        if not len(X):
+            return self.evaluate(X, settings)
+        key = lambda x: (tuple(sorted(settings.items())), x.tobytes())  # noqa: E731
+        new = [i for i, x in enumerate(X) if key(x) not in self.known]
+        if new:
+            r = self.evaluate(X[new], settings)
+            for j, i in enumerate(new):
+                self.known[key(X[i])] = {k: v[j] for k, v in r.items()}
+        rows = [self.known[key(x)] for x in X]
+        return {k: [row[k] for row in rows] if k == "errors" else np.array([row[k] for row in rows]) for k in rows[0]}
+
+
+def _describe_cost(cost: float, s: PredictSettings) -> str:
+    """The best cost in the user's terms: energy when acceptable, else how far from acceptable."""
+    if not math.isfinite(cost):
+        return "none (every simulation failed)"
+    if s.cost == "weighted":
+        return f"cost {cost:.4g}"
+    if cost >= INFEASIBLE_OFFSET:
+        return f"movement error {cost - INFEASIBLE_OFFSET:.2f} deg^2 s (acceptable <= {ERROR_LIMIT_DEG2S:g})"
+    return f"{cost:.1f} W (acceptable)"
+
+
+def _bounds(n_muscles: int, T: float) -> Bounds:
+    eps = 1e-9 * T  # the phase's lower end -T/2 is excluded
+    return Bounds.of(np.tile([0.0, -0.5 * T + eps, 0.0], n_muscles), np.tile([1.0, 0.5 * T, T], n_muscles))
+
+
+def _trial_bounds(task, s: PredictSettings) -> Bounds:
+    """The bounds of a trial's free parameters (the four quadriceps', or all muscles')."""
+    return _bounds(len(QUADRICEPS) if s.quadriceps_only else len(task.muscle_codes), task.period_s)
+
+
+def _quadriceps_indices(task) -> List[int]:
+    """The four quadriceps' positions in the task's muscles; InvalidParameterError naming the
+    missing ones (the knee-extensor VO2 is their metabolic rate, so every prediction needs them)."""
+    missing = [c for c in QUADRICEPS if c not in task.muscle_codes]
+    if missing:
+        raise _core.InvalidParameterError(
+            f"predict: invalid knee model = {task.model.name!r}: it lacks the quadriceps {' '.join(missing)} "
+            f"(muscles: {' '.join(task.muscle_codes)}); the knee-extensor VO2 is the quadriceps' metabolic rate")
+    return [task.muscle_codes.index(c) for c in QUADRICEPS]
+
+
+def _free_parameters(x: np.ndarray, quad: List[int], quadriceps_only: bool) -> np.ndarray:
+    return np.concatenate([x[3 * j:3 * j + 3] for j in quad]) if quadriceps_only else x
+
+
+def _full_parameters(task, x: np.ndarray, quadriceps_only: bool) -> np.ndarray:
+    if not quadriceps_only:
+        return np.asarray(x, dtype=float)
+    p = np.zeros(3 * len(task.muscle_codes))
+    for f, j in enumerate(_quadriceps_indices(task)):
+        p[3 * j:3 * j + 3] = x[3 * f:3 * f + 3]
+    return p
+
+
+def run_trial(task, evaluate, s: PredictSettings, load: float, seed: int, checkpoint: Optional[str] = None,
+              resume: bool = False, progress: Optional[Callable[[GenerationRecord], None]] = None,
+              start: Optional[np.ndarray] = None):
+    """One optimization trial at one load: the optimizer's result (OptimizationResult). `start`
+    (free parameters) replaces the typical set as the start of a typical or continuation trial."""
+    b = _trial_bounds(task, s)
+    quad = _quadriceps_indices(task)
+    objective = _Objective(evaluate, s, load, quad)
+    x_start = _free_parameters(task.typical_parameters(), quad, s.quadriceps_only) if start is None else start
+    given = s.start in ("typical", "continuation")
+    if s.optimizer == "cmaes":
+        opt = CMAES(b, CMAOptions(population_size=s.population_size, sigma0=s.sigma0, max_generations=s.max_generations,
+                                  stall_generations=s.stall_generations, stall_tolerance=s.stall_tolerance,
+                                  infeasible_offset=INFEASIBLE_OFFSET if s.cost == "constrained" else math.inf),
+                    seed=seed)
+        x0 = x_start if given else b.lower + np.random.default_rng(seed).uniform(size=b.dim) * b.width
+        run = lambda: opt.run(objective, x0=x0, checkpoint=checkpoint, resume=resume, progress=progress)  # noqa: E731
+    else:
+        opt = GeneticAlgorithm(b, GAOptions(population_size=s.population_size, max_generations=s.max_generations,
+                                            **dict(s.ga_options)), seed=seed)
+        init = x_start[None, :] if given else None
+        run = lambda: opt.run(objective, initial_population=init, checkpoint=checkpoint, resume=resume,  # noqa: E731
+                              progress=progress)
+    res = run()
+    if not math.isfinite(res.cost_best):
+        raise _core.IntegrationError(f"predict: at {load:g} W every simulation of the trial failed "
+                                     f"(first: {objective.first_error})")
+    return res
+
+

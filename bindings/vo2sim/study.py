@@ -1,0 +1,66 @@
+"""The study's definition, written once: Tsianos GA, MacFadden LN (2016) Validated predictions of
+metabolic energy consumption for submaximal effort movement. PLoS Comput Biol 12:e1004911.
+
+- The ergometer loads at which it predicts VO2 (its Methods): 0, 11, 23.5, 35.5 and 47 W.
+- Its criterion of acceptable kinematics: a movement error of at most 5 deg^2 s per cycle
+  between the simulated and the target knee angle (vo2sim applies it to the averaging cycle,
+  docs/predict.md).
+- Its conversion from metabolic rate to oxygen uptake (models/experimental/vo2_conversion.json).
+- The measured thigh VO2 the predictions are checked against
+  (models/experimental/thigh_vo2_knee_extension.csv, each row with its source).
+
+And vo2sim's constrained form of the study's cost (docs/predict.md): acceptable sets rank by
+metabolic rate, every other set behind all of them by its movement error.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from . import _core
+
+__all__ = ["STUDY_LOADS_W", "ERROR_LIMIT_DEG2S", "INFEASIBLE_OFFSET", "constrained_cost", "load_vo2_conversion",
+           "load_thigh_vo2_data", "vo2_from_rates"]
+
+#: The study's ergometer loads (W).
+STUDY_LOADS_W = (0.0, 11.0, 23.5, 35.5, 47.0)
+#: The study's acceptable-kinematics limit: movement error per cycle (deg^2 s).
+ERROR_LIMIT_DEG2S = 5.0
+#: The constrained cost of a set that is not acceptable is this plus its movement error, above
+#: any metabolic rate a leg can have (W).
+INFEASIBLE_OFFSET = 1e6
+
+
+def constrained_cost(movement_error_deg2s, metabolic_rate_W) -> np.ndarray:
+    """vo2sim's constrained cost: the metabolic rate (W) of an acceptable set, else
+    INFEASIBLE_OFFSET + its movement error; a failed simulation (NaN) costs inf, last."""
+    e = np.asarray(movement_error_deg2s, dtype=float)
+    cost = np.where(e <= ERROR_LIMIT_DEG2S, np.asarray(metabolic_rate_W, dtype=float), INFEASIBLE_OFFSET + e)
+    return np.where(np.isfinite(cost), cost, np.inf)
+
+
+def load_vo2_conversion() -> dict:
+    """The study's conversion to VO2 (models/experimental/vo2_conversion.json): W per L/min of
+    O2, and the offsets of pulmonary and knee-extensor VO2 (L/min)."""
+    doc = json.loads(_core.builtin_data_file("experimental/vo2_conversion.json"))
+    return {k: doc[k]["value"] for k in ("aerobic_W_per_L_min", "pulmonary_offset_L_min", "knee_extensor_resting_L_min")}
+
+
+def load_thigh_vo2_data() -> List[dict]:
+    """The measured thigh VO2 in knee extension (models/experimental/thigh_vo2_knee_extension.csv):
+    one dict per row with its source, load (W), mean and spread (L/min), n and what it is."""
+    rows = list(csv.DictReader(io.StringIO(_core.builtin_data_file("experimental/thigh_vo2_knee_extension.csv"))))
+    return [{"source": r["source"], "load_W": float(r["ergometer_power_W"]), "vo2_L_min": float(r["value_mL_min"]) / 1000,
+             "sd_L_min": float(r["spread_mL_min"]) / 1000, "n": int(r["n"]), "note": r["what_the_value_is"]} for r in rows]
+
+
+def vo2_from_rates(leg_W: float, quadriceps_W: float, conversion: Optional[dict] = None) -> Tuple[float, float]:
+    """(pulmonary VO2 rise, knee-extensor VO2), L/min, from the leg's and the quadriceps'
+    metabolic rates (W): rate / (W per L/min) + the offset of each."""
+    c = conversion or load_vo2_conversion()
+    k = c["aerobic_W_per_L_min"]
+    return leg_W / k + c["pulmonary_offset_L_min"], quadriceps_W / k + c["knee_extensor_resting_L_min"]
