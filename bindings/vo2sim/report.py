@@ -220,6 +220,21 @@ def _winner_start(load: dict, doc: dict) -> str:
     return win.get("start", {}).get("chosen", doc["settings"]["start"])
 
 
+def _search_rate(load: dict) -> str:
+    """The winner's rate as the search saw it (results older than the winner tolerance: the same)."""
+    rate = load.get("search", {}).get("metabolic_rate_W", load["metabolic_rate_W"])
+    return "-" if rate is None else f"{rate:.1f}"
+
+
+def _winner_tolerance_note(doc: dict) -> str:
+    tol = doc["loads"][0].get("winner_tolerance")
+    if tol is None:
+        return "The winners' numbers are the search's (at the task's tolerance)."
+    return (f"Each load's winner is simulated once more at tolerance {tol:g}, and its rates, movement error, VO2 and "
+            f"figures come from that simulation; the search ranked the candidates at the task's tolerance, whose "
+            f"integration error favours the winner (docs/predict.md), so its rate is shown beside them.")
+
+
 def describe_search(s: dict) -> str:
     """A run's search in words, from its recorded settings (results.json's or sensitivity.json's)."""
     if s.get("strategy", "trials") == "converged":
@@ -243,7 +258,8 @@ def write_report(doc: dict, out_dir: str, task=None) -> str:
     imgs += [("Knee-extensor VO2 against load", v1), ("Pulmonary VO2 rise against load", v2),
              ("Energy per muscle and per term", _energy_figure(doc))]
     rows = "".join(
-        f"<tr><td>{l['load_W']:g}</td><td>{l['metabolic_rate_W']:.1f}</td><td>{l['quadriceps_metabolic_rate_W']:.1f}</td>"
+        f"<tr><td>{l['load_W']:g}</td><td>{l['metabolic_rate_W']:.1f}</td><td>{_search_rate(l)}</td>"
+        f"<td>{l['quadriceps_metabolic_rate_W']:.1f}</td>"
         f"<td>{l['vo2_pulmonary_rise_L_min']:.3f}</td><td>{l['vo2_knee_extensors_L_min']:.3f}</td>"
         f"<td>{l['movement_error_deg2s_per_cycle'][-1]:.2f}</td><td>{'yes' if l['acceptable'] else 'no'}</td>"
         f"<td>{l['ergometer_mean_power_W']:.1f}</td><td>{html.escape(_winner_start(l, doc))}</td></tr>"
@@ -263,7 +279,8 @@ energetics {html.escape(doc['loads'][0].get('energetics_model', 'tsianos2012'))}
 wall time {doc['wall_time_s'] / 60:.1f} min. VO2: pulmonary rise = leg rate / {doc['vo2_conversion']['aerobic_W_per_L_min']:g}
 + {doc['vo2_conversion']['pulmonary_offset_L_min']:g} L/min; knee extensors = quadriceps rate /
 {doc['vo2_conversion']['aerobic_W_per_L_min']:g} + {doc['vo2_conversion']['knee_extensor_resting_L_min']:g} L/min.</p>
-<table><tr><th>load (W)</th><th>leg rate (W)</th><th>quadriceps (W)</th><th>pulmonary VO2 rise (L/min)</th>
+<p>{html.escape(_winner_tolerance_note(doc))}</p>
+<table><tr><th>load (W)</th><th>leg rate (W)</th><th>the search's leg rate (W)</th><th>quadriceps (W)</th><th>pulmonary VO2 rise (L/min)</th>
 <th>knee-extensor VO2 (L/min)</th><th>movement error (deg^2 s)</th><th>acceptable</th><th>ergometer absorbs (W)</th>
 <th>winning trial's start</th></tr>
 {rows}</table>

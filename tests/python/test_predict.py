@@ -68,6 +68,26 @@ def test_results_are_schema_valid_and_consistent(tiny_run):
     assert len(set(seeds)) == len(seeds)
 
 
+def test_the_prediction_is_the_winner_simulated_at_a_tight_tolerance_beside_the_searchs_numbers(tiny_run):
+    """A load's rates come from its winner re-simulated at 1e-8 (an independent call of the
+    engine here), not the search's tolerance; the search's numbers are kept in `search`."""
+    from vo2sim import KneeTask
+    _, doc = tiny_run
+    task = KneeTask()
+    for l in doc["loads"]:
+        win = next(t for t in l["trials"] if t["trial"] == l["winning_trial"])
+        assert l["winner_tolerance"] == 1e-8
+        assert l["search"] == {"metabolic_rate_W": win["metabolic_rate_W"],
+                               "movement_error_deg2s": win["movement_error_deg2s"]}
+        tight = task.simulate(np.asarray(l["parameters"]), load_W=l["load_W"], num_cycles=TINY.num_cycles,
+                              relative_tolerance=1e-8, absolute_tolerance=1e-8)
+        assert l["metabolic_rate_W"] == pytest.approx(tight.metabolic_rate_W, rel=1e-9)
+        assert l["movement_error_deg2s_per_cycle"] == pytest.approx(list(tight.movement_error_deg2s_per_cycle),
+                                                                    rel=1e-9)
+        # The search's own rate is the same motion at the task's tolerance: close, not equal.
+        assert win["metabolic_rate_W"] == pytest.approx(tight.metabolic_rate_W, rel=0.02)
+
+
 def test_an_established_energetics_model_is_what_is_minimized_and_reported(tmp_path):
     """--energetics bhargava2004: the trials' energies, the prediction and its VO2 are the
     Bhargava 2004 rates, checked against a separate simulation of the winner (C++ quadrature)
@@ -81,13 +101,15 @@ def test_an_established_energetics_model_is_what_is_minimized_and_reported(tmp_p
     l = doc["loads"][0]
     assert l["energetics_model"] == "bhargava2004" and doc["settings"]["established_energetics"] == "bhargava2004"
     task = vo2sim.KneeTask()
-    r = task.simulate(np.asarray(l["parameters"]), load_W=23.5, num_cycles=1, output_interval_s=1e-3)
+    r = task.simulate(np.asarray(l["parameters"]), load_W=23.5, num_cycles=1, output_interval_s=1e-3,
+                      relative_tolerance=1e-8, absolute_tolerance=1e-8)  # the winner's tolerance
     post_hoc = evaluate_task_result(task, r, models=("bhargava2004",)).total_W["bhargava2004"]
     assert l["metabolic_rate_W"] == pytest.approx(post_hoc, rel=0.01)
     assert l["tsianos2012_metabolic_rate_W"] == pytest.approx(r.metabolic_rate_W, rel=1e-6)
     assert l["metabolic_rate_W"] != pytest.approx(l["tsianos2012_metabolic_rate_W"], rel=1e-3)
-    win = l["trials"][0]
-    assert win["metabolic_rate_W"] == pytest.approx(l["metabolic_rate_W"], rel=1e-9)
+    win = l["trials"][0]  # what the search minimized: the same model at the task's tolerance
+    assert win["metabolic_rate_W"] == l["search"]["metabolic_rate_W"]
+    assert win["metabolic_rate_W"] == pytest.approx(l["metabolic_rate_W"], rel=0.02)
     assert l["vo2_pulmonary_rise_L_min"] == pytest.approx(l["metabolic_rate_W"] / 335 + 0.115)
 
 
@@ -372,8 +394,11 @@ def test_quadriceps_only_leaves_the_other_nine_muscles_unexcited(tmp_path):
     amplitudes = dict(zip(task.muscle_codes, p[0::3]))
     assert all(amplitudes[c] == 0.0 for c in task.muscle_codes if c not in ("VL", "VI", "VM", "RF"))
     assert all(amplitudes[c] > 0.0 for c in ("VL", "VI", "VM", "RF"))
-    # Re-simulating the winner (39 parameters, nine zero amplitudes) gives the recorded rate.
+    # Re-simulating the winner (39 parameters, nine zero amplitudes) gives the recorded rates:
+    # the search's (12 parameters) at the task's tolerance, the prediction at the winner's.
     r = task.simulate(p, load_W=23.5, num_cycles=1)
+    assert doc["loads"][0]["search"]["metabolic_rate_W"] == pytest.approx(r.metabolic_rate_W, rel=1e-9)
+    r = task.simulate(p, load_W=23.5, num_cycles=1, relative_tolerance=1e-8, absolute_tolerance=1e-8)
     assert doc["loads"][0]["metabolic_rate_W"] == pytest.approx(r.metabolic_rate_W, rel=1e-9)
 
 

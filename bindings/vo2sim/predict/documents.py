@@ -19,6 +19,14 @@ from .settings import PredictSettings
 
 RESULTS_FORMAT = "vo2sim.predict_results"
 
+#: CVODE's relative and absolute tolerance of the winner's final simulation, the prediction. The
+#: search runs at the engine's default tolerance, chosen to rank a population as a 1e-9 reference
+#: ranks it (docs/benchmarks.md); but the lowest rate among thousands of candidates is also the
+#: one whose integration error lowered it most (a winner's curse): the converged preset's
+#: winners were 0.0-1.0 % below their own rates at 1e-8, at which 1e-10 agrees within 1e-5
+#: (docs/predict.md, "Converged predictions"). The search's numbers stay in the load's `search`.
+WINNER_TOLERANCE = 1e-8
+
 
 def best_trial(trials: List[dict]) -> dict:
     """The lowest-energy acceptable trial, or, if none is acceptable, the closest to it."""
@@ -67,15 +75,17 @@ def _nan_list(a) -> list:
 
 def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], conversion: dict) -> dict:
     win = best_trial(trials)  # none acceptable: the closest to acceptable, flagged
-    # The winner once more with its time series and per-muscle energies (for the report).
-    r = task.simulate(np.asarray(win["parameters"]), load_W=load, num_cycles=s.num_cycles, output_interval_s=0.01)
+    # The winner once more, at WINNER_TOLERANCE, with its time series and per-muscle energies.
+    tight = dict(relative_tolerance=WINNER_TOLERANCE, absolute_tolerance=WINNER_TOLERANCE)
+    r = task.simulate(np.asarray(win["parameters"]), load_W=load, num_cycles=s.num_cycles, output_interval_s=0.01,
+                      **tight)
     model = task.established_energetics
     if model:
         # The established model's energy (integrated in the simulation) is the prediction; its
         # terms come from the fibre states sampled every 1 ms (docs/energetics_models.md).
         from ..energetics_models import evaluate_task_result
         fine = task.simulate(np.asarray(win["parameters"]), load_W=load, num_cycles=s.num_cycles,
-                             output_interval_s=1e-3)
+                             output_interval_s=1e-3, **tight)
         terms = {k: v for k, v in evaluate_task_result(task, fine, models=(model,)).terms_W[model].items()
                  if k != "total_W"}
         rate = {c: m.established_metabolic_rate_W for c, m in r.per_muscle.items()}
@@ -98,6 +108,8 @@ def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], convers
                                "cross_bridge_W": m.cross_bridge_W, "recovery_W": m.recovery_W}
                            for c, m in r.per_muscle.items()},
             "parameters": win["parameters"],
+            "winner_tolerance": WINNER_TOLERANCE,
+            "search": {"metabolic_rate_W": win["metabolic_rate_W"], "movement_error_deg2s": win["movement_error_deg2s"]},
             "series": {"time_s": r.time_s.tolist(), "knee_angle_deg": r.knee_angle_deg.tolist(),
                        "target_angle_deg": r.target_angle_deg.tolist(),
                        "excitation": {c: m.excitation.tolist() for c, m in r.per_muscle.items()}},
