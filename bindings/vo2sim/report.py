@@ -247,6 +247,42 @@ def describe_search(s: dict) -> str:
             f"{'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'}")
 
 
+def _html_table(head, rows) -> str:
+    return ("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>" +
+            "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows) + "</table>")
+
+
+def _decomposition_section(doc: dict, task) -> str:
+    """Where the energy goes at 0, 11 and 23.5 W (vo2sim.decomposition; docs/validity.md), when
+    the run includes those loads; the winners are simulated once more for it."""
+    from . import decomposition as dc
+    if not dc.has_decomposition_loads(doc):
+        return ""
+    title = "<h2>Where the energy goes: " + ", ".join(f"{w:g}" for w in dc.DECOMPOSITION_LOADS_W) + " W</h2>"
+    try:
+        decs = dc.decompose_results(doc, task)
+    except Exception as e:  # the report is still written, and says why this part is missing
+        return title + f"<p>The decomposition failed: {html.escape(f'{type(e).__name__}: {e}')}</p>"
+    by_load = {l["load_W"]: l for l in doc["loads"]}
+    reported = [by_load[min(by_load, key=lambda h: abs(h - d.load_W))]["metabolic_rate_W"] for d in decs]
+    engine = doc["settings"].get("task_engine", {}).get("relative_tolerance")
+    engine = html.escape(f"{engine:g}" if engine is not None else "the engine default")
+    parts = [title, f"""<p>Each winner simulated once more at CVODE tolerance {dc.DECOMPOSITION_TOLERANCE:g}
+(the run's was {engine}; both rates are shown), its averaging cycle decomposed: the task's own per-muscle and
+per-term integrals (Tsianos 2012 energetics), the split by fibre type from each muscle replayed alone on its
+simulated path length, work from the sampled forces and velocities ({1000 * dc.OUTPUT_INTERVAL_S:g} ms).
+Co-contraction: the metabolic energy a muscle spends while its knee moment opposes the knee's motion. Excited:
+excitation above {dc.EXCITED_THRESHOLD:g}; active: active state above {dc.ACTIVE_THRESHOLD:g}. Work in J per
+cycle of {decs[0].period_s:g} s. The measured thigh VO2 is a check, never an input.</p>""",
+             _html_table(*dc.summary_rows(decs, reported)), "<h3>What each step up in load adds</h3>",
+             _html_table(*dc.increment_rows(decs)),
+             "<h3>Fascicle ranges (negative velocity: shortening)</h3>", _html_table(*dc.fascicle_rows(decs))]
+    for d in decs:
+        parts += [f"<h3>Per muscle at {d.load_W:g} W</h3>", _html_table(*dc.muscle_rows(d))]
+    parts += ["<h3>Checks of the decomposition</h3>", _html_table(*dc.check_rows(decs))]
+    return "\n".join(parts)
+
+
 def write_report(doc: dict, out_dir: str, task=None) -> str:
     """Write out_dir/report.html atomically; return its path."""
     imgs = [("Convergence per load", _convergence_figure(doc))]
@@ -290,6 +326,7 @@ wall time {doc['wall_time_s'] / 60:.1f} min. VO2: pulmonary rise = leg rate / {d
 <p>Measured points: thigh VO2 from Krustrup, Hellsten &amp; Bangsbo 2004 and Ferguson et al. 2006 (the same
 laboratory and ergometer as the study's Andersen &amp; Saltin 1985 data, other subjects; primary component only at
 30 and 50 W, where a slow component adds).</p>
+{_decomposition_section(doc, task)}
 {image_sections(imgs)}""")
     path = os.path.join(out_dir, "report.html")
     write_text_atomically(path, page)
