@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Decompose a `vo2sim predict` run's winners at 0, 11 and 23.5 W (docs/validity.md).
 
-    PYTHONPATH=... .venv/bin/python scripts/decompose_converged.py RESULTS.json [--json OUT.json]
+    .venv/bin/python scripts/decompose_converged.py RESULTS.json [--run K] [--json OUT.json]
+
+RESULTS.json: a results.json of vo2sim predict, or docs/data_converged_runs.json (its run K,
+default 0: the seed-0 run of docs/predict.md, "Converged predictions").
 
 Re-simulates each winner (vo2sim.decomposition.decompose_results: CVODE tolerance 1e-8, each
 muscle replayed for the split by fibre type) and prints the Markdown tables of docs/validity.md:
@@ -17,7 +20,8 @@ import dataclasses
 import sys
 
 from vo2sim import decomposition as dc
-from vo2sim.files import read_document, write_json_atomically
+from vo2sim import jsonfile
+from vo2sim.files import write_json_atomically
 
 
 def markdown(head, rows) -> str:
@@ -62,9 +66,15 @@ def tables(doc: dict, decs) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("results", help="a results.json of vo2sim predict holding the loads 0, 11 and 23.5 W")
+    ap.add_argument("--run", type=int, default=0, help="with a file of several runs, which one (default: 0)")
     ap.add_argument("--json", help="also write every number of the decomposition to this file")
     a = ap.parse_args(argv)
-    doc = read_document(a.results, "predict_results", "results file")
+    doc = jsonfile.read(a.results, "results file")
+    if isinstance(doc, dict) and "runs" in doc:
+        if not 0 <= a.run < len(doc["runs"]):
+            ap.error(f"--run {a.run}: {a.results} holds runs 0..{len(doc['runs']) - 1}")
+        doc = doc["runs"][a.run]
+    jsonfile.validate(doc, "predict_results", a.results)
     decs = dc.decompose_results(doc)
     sys.stdout.write(tables(doc, decs))
     if a.json:

@@ -16,10 +16,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .files import write_text_atomically  # noqa: E402
+from .files import write_bytes_atomically, write_text_atomically  # noqa: E402
 from .study import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, load_thigh_vo2_data  # noqa: E402
 
-__all__ = ["write_report"]
+__all__ = ["write_report", "write_figures"]
 
 _STYLE = ("body{font-family:sans-serif;max-width:1150px;margin:2em auto}table{border-collapse:collapse;margin:1em 0}"
           "td,th{border:1px solid #999;padding:3px 8px;text-align:right}img{max-width:100%}")
@@ -245,6 +245,18 @@ def describe_search(s: dict) -> str:
                 f"(at most {s['max_generations']})")
     return (f"{s['trials']} trial(s) per load of {s['max_generations']} generations, "
             f"{'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'}")
+
+
+def write_figures(doc: dict, out_dir: str, prefix: str) -> List[str]:
+    """The report's convergence and knee-extensor VO2 figures as PNG files in out_dir
+    (prefix_convergence.png, prefix_knee_extensor_vo2.png), for documents; return their paths."""
+    os.makedirs(out_dir, exist_ok=True)
+    paths = []
+    for name, png in (("convergence", _convergence_figure(doc)), ("knee_extensor_vo2", _vo2_figures(doc)[0])):
+        path = os.path.join(out_dir, f"{prefix}_{name}.png")
+        write_bytes_atomically(path, base64.b64decode(png))
+        paths.append(path)
+    return paths
 
 
 def _html_table(head, rows) -> str:

@@ -1,0 +1,57 @@
+"""The results documented in docs/ can be re-made by the code as it is: the committed converged
+runs' winners (docs/data_converged_runs.json, docs/data_converged_reference.json, written by
+scripts/summarize_converged.py; their numbers are docs/predict.md's) re-simulated here give
+the documented rates and VO2. So a documented number cannot drift from the code unnoticed.
+
+The older docs/data_*.json files record runs of earlier engines, as docs/predict.md says beside
+each; they are history, not claims about today's code, and are not re-checked."""
+import json
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from vo2sim import KneeTask
+from vo2sim.study import ERROR_LIMIT_DEG2S, vo2_from_rates
+from vo2sim.task import QUADRICEPS
+
+DOCS = ROOT / "docs"
+
+
+def _documented_winners():
+    """(name, load document, the run's vo2_conversion, num_cycles) for every load of the default
+    command's run (seed 0), and the reference's 23.5 W winner."""
+    out = []
+    runs = json.loads((DOCS / "data_converged_runs.json").read_text())["runs"]
+    first = runs[0]
+    for load in first["loads"]:
+        out.append((f"seed {first['settings']['seed']}, {load['load_W']:g} W", load, first))
+    ref = json.loads((DOCS / "data_converged_reference.json").read_text())
+    load = next(l for l in ref["loads"] if l["load_W"] == 23.5)
+    out.append(("reference, 23.5 W", load, ref))
+    return out
+
+
+WINNERS = _documented_winners()
+
+
+@pytest.fixture(scope="module")
+def task():
+    return KneeTask()
+
+
+@pytest.mark.parametrize("name,load,run", WINNERS, ids=[w[0] for w in WINNERS])
+def test_a_documented_converged_winner_resimulates_to_its_documented_numbers(task, name, load, run):
+    doc = load["resimulated"]
+    r = task.simulate(np.asarray(load["parameters"]), load_W=load["load_W"], num_cycles=run["settings"]["num_cycles"],
+                      relative_tolerance=doc["tolerance"], absolute_tolerance=doc["tolerance"])
+    # At 1e-8 the rate is converged to about 1e-5 (docs/predict.md); across compilers and
+    # machines the same code agrees far better than that.
+    assert r.metabolic_rate_W == pytest.approx(doc["metabolic_rate_W"], rel=1e-6)
+    quad = sum(r.per_muscle[c].metabolic_rate_W for c in QUADRICEPS)
+    pul, ke = vo2_from_rates(r.metabolic_rate_W, quad, run["vo2_conversion"])
+    assert ke == pytest.approx(doc["vo2_knee_extensors_L_min"], rel=1e-6)
+    assert pul == pytest.approx(doc["vo2_pulmonary_rise_L_min"], rel=1e-6)
+    assert r.movement_error_deg2s_per_cycle[-1] == pytest.approx(doc["movement_error_deg2s"], rel=1e-5)
+    # And the documented winner makes the movement at the tight tolerance too, as its run judged.
+    assert load["acceptable"] and r.movement_error_deg2s_per_cycle[-1] <= ERROR_LIMIT_DEG2S
