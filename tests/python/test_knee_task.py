@@ -59,9 +59,19 @@ def test_acceptable_is_the_studys_limit_on_the_last_cycles_movement_error(task, 
     assert r.summary(include_series=False)["acceptable_kinematics"] is acceptable
 
 
-def test_defaults_come_from_the_core():
-    assert DEFAULT_SETTINGS == _core.knee_task_default_settings()
-    assert DEFAULT_SETTINGS["num_cycles"] == 4 and DEFAULT_SETTINGS["integrator"] == "cvode"
+def test_the_published_defaults_are_what_a_bare_simulation_runs_with(task):
+    """DEFAULT_SETTINGS, as Python publishes them, are the settings a simulation given none
+    runs with (bit for bit), and changing one of them changes the result; the study's protocol:
+    4 cycles from rest, the last averaged."""
+    p = task.typical_parameters()
+    bare = task.simulate(p, output_interval_s=0)
+    explicit = task.simulate(p, output_interval_s=0, **DEFAULT_SETTINGS)
+    assert explicit.metabolic_rate_W == bare.metabolic_rate_W
+    assert list(explicit.movement_error_deg2s_per_cycle) == list(bare.movement_error_deg2s_per_cycle)
+    looser = task.simulate(p, output_interval_s=0, relative_tolerance=10 * DEFAULT_SETTINGS["relative_tolerance"])
+    assert looser.metabolic_rate_W != bare.metabolic_rate_W
+    assert DEFAULT_SETTINGS["num_cycles"] == 4 and len(bare.movement_error_deg2s_per_cycle) == 4
+    assert bare.averaging_cycle == 3
 
 
 def test_parameters_from_pulses_and_the_quadriceps_form(task):
