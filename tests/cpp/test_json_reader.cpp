@@ -56,23 +56,25 @@ TEST(JsonReader, DeepNestingIsRefusedAtTheDepthLimitNotByTheStack) {
 
 TEST(JsonReader, ManyKeysAreReadAndADuplicateFoundInLinearTime) {
     // The pairwise duplicate check took 41 s for 200,000 keys. Not a wall-clock limit (the
-    // machines are shared): the growth, measured in this process. Ten times the keys must cost
-    // about ten times the time, not a hundred (the fastest of three runs of each, interleaved).
+    // machines are shared): the growth, measured in this process, the fastest of three runs of
+    // each, interleaved. Sixteen times the keys cost about 50 times the time here (the larger
+    // file's tables outgrow the caches), a pairwise check 256 times or more: the limit is
+    // between.
     auto keys = [](int n, const std::string& last) {
         std::string text = "{";
         for (int i = 0; i < n; ++i) text += "\"k" + std::to_string(i) + "\": 0,\n";
         return text + last + "}";
     };
-    const std::string small = keys(20000, "\"k17\": 1"), large = keys(200000, "\"k17\": 1");
+    const std::string small = keys(25000, "\"k17\": 1"), large = keys(400000, "\"k17\": 1");
     double fastest[2] = {1e300, 1e300};
     for (int repeat = 0; repeat < 3; ++repeat) {
         double s = 0;
-        expectContains(errorOf(small, &s), "hostile.json:20001: malformed JSON: duplicate key \"k17\"");
+        expectContains(errorOf(small, &s), "hostile.json:25001: malformed JSON: duplicate key \"k17\"");
         fastest[0] = std::min(fastest[0], s);
-        expectContains(errorOf(large, &s), "hostile.json:200001: malformed JSON: duplicate key \"k17\"");
+        expectContains(errorOf(large, &s), "hostile.json:400001: malformed JSON: duplicate key \"k17\"");
         fastest[1] = std::min(fastest[1], s);
     }
-    EXPECT_LT(fastest[1] / fastest[0], 30.0) << "20,000 keys " << fastest[0] << " s, 200,000 keys " << fastest[1] << " s";
+    EXPECT_LT(fastest[1] / fastest[0], 128.0) << "25,000 keys " << fastest[0] << " s, 400,000 keys " << fastest[1] << " s";
     // Without the duplicate, every key is read and the file refused for what it lacks.
     expectContains(errorOf(keys(200000, "\"last\": 1")), "missing key \"format\"");
 }
