@@ -24,10 +24,8 @@ import argparse
 import os
 import sys
 
-import numpy as np
-
 from vo2sim.files import read_document, write_json_atomically
-from vo2sim.predict.documents import WINNER_TOLERANCE
+from vo2sim.predict.documents import WINNER_TOLERANCE, search_rate_W, simulate_winner
 from vo2sim.report import write_figures
 from vo2sim.study import vo2_from_rates
 from vo2sim.task import QUADRICEPS, KneeTask
@@ -52,18 +50,13 @@ class Resimulator:
     def __call__(self, parameters, load_W: float, conversion: dict) -> dict:
         key = (tuple(parameters), load_W)
         if key not in self._memo:
-            r = self.task.simulate(np.asarray(parameters, dtype=float), load_W=load_W, num_cycles=self.num_cycles,
-                                   relative_tolerance=WINNER_TOLERANCE, absolute_tolerance=WINNER_TOLERANCE)
+            r = simulate_winner(self.task, parameters, load_W, self.num_cycles)
             quad = sum(r.per_muscle[c].metabolic_rate_W for c in QUADRICEPS)
             pul, ke = vo2_from_rates(r.metabolic_rate_W, quad, conversion)
             self._memo[key] = {"tolerance": WINNER_TOLERANCE, "metabolic_rate_W": r.metabolic_rate_W,
                                "vo2_knee_extensors_L_min": ke, "vo2_pulmonary_rise_L_min": pul,
                                "movement_error_deg2s": float(r.movement_error_deg2s_per_cycle[-1])}
         return self._memo[key]
-
-
-def _winner(load: dict) -> dict:
-    return next(t for t in load["trials"] if t["trial"] == load["winning_trial"])
 
 
 def resimulated(load: dict, doc: dict, sim: Resimulator) -> dict:
@@ -109,7 +102,7 @@ def tables(reference: dict, runs: list, names: list, sim: Resimulator) -> str:
                 cells.append("not run")
                 continue
             again = resimulated(l, doc, sim)
-            searched = _winner(l)["metabolic_rate_W"]
+            searched = search_rate_W(l)
             flag = "" if l["acceptable"] else " (not acceptable)"
             cells.append(f"{again['metabolic_rate_W']:.2f}{flag}, {_pct(again['metabolic_rate_W'], best[load_W][1])} "
                          f"({_pct(searched, best[load_W][0])})")

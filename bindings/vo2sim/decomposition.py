@@ -39,6 +39,7 @@ import numpy as np
 
 from . import _core
 from .leg import to_knee_angle_rad
+from .predict.documents import WINNER_TOLERANCE, search_rate_W
 from .study import ERROR_LIMIT_DEG2S, load_thigh_vo2_data, vo2_from_rates
 from .task import QUADRICEPS
 
@@ -58,10 +59,10 @@ EXCITED_THRESHOLD = 0.01
 #: ... and as active while its active state sum_i Fpcsa_i R_i Af_i exceeds this (1 % of the
 #: cross-section recruited and activated), which includes the activation's rise and decay.
 ACTIVE_THRESHOLD = 0.01
-#: CVODE's relative and absolute tolerance for the re-simulation. At the engine's default 3e-5
-#: the converged winners' rates are 0.0-1.03 % below their converged value (1e-8 and 1e-10 agree
-#: within 1e-5; docs/validity.md), so the decomposition is made at 1e-8.
-DECOMPOSITION_TOLERANCE = 1e-8
+#: CVODE's relative and absolute tolerance for the re-simulation: the winner tolerance, at which
+#: the rates are converged (1e-8 and 1e-10 agree within 1e-5; at the engine's default 3e-5 the
+#: converged winners' rates are 0.0-1.03 % below it; docs/validity.md).
+DECOMPOSITION_TOLERANCE = WINNER_TOLERANCE
 #: Sampling interval of the time series (s): on the converged winners the sampled rates agree
 #: with the task's own integrals within 3e-5 and the sampled work within 2e-4 J (docs/validity.md).
 OUTPUT_INTERVAL_S = 1e-3
@@ -548,7 +549,7 @@ def tolerance_rows(doc: dict, task=None, tolerances: Sequence[float] = (DECOMPOS
                    ) -> Tuple[List[str], List[List[str]]]:
     """(header, rows): every winner of a results document re-simulated at the run's engine
     tolerance and at ``tolerances`` (metabolic rate in W, movement error in deg^2 s), and the
-    reported rate's shortfall from the tightest."""
+    search's reported rate's shortfall from the tightest."""
     task = task if task is not None else task_for_results(doc)
     engine = doc["settings"].get("task_engine", {}).get("relative_tolerance", task_default_tolerance())
     tols = [engine] + [t for t in tolerances if t != engine]
@@ -556,7 +557,8 @@ def tolerance_rows(doc: dict, task=None, tolerances: Sequence[float] = (DECOMPOS
         [f"reported below {tols[-1]:g}"]
     rows = []
     for load in doc["loads"]:
-        cells = [f"{load['load_W']:g}", _f(load["metabolic_rate_W"], 2)]
+        reported = search_rate_W(load)
+        cells = [f"{load['load_W']:g}", _f(reported, 2)]
         rate = None
         for t in tols:
             r = task.simulate(np.asarray(load["parameters"], dtype=float), load_W=load["load_W"],
@@ -564,7 +566,7 @@ def tolerance_rows(doc: dict, task=None, tolerances: Sequence[float] = (DECOMPOS
                               relative_tolerance=t, absolute_tolerance=t)
             rate = r.metabolic_rate_W
             cells.append(f"{_f(rate, 3)}, {_f(r.movement_error_deg2s_per_cycle[r.averaging_cycle], 3)}")
-        cells.append(f"{100 * (rate - load['metabolic_rate_W']) / rate:.2f} %")
+        cells.append(f"{100 * (rate - reported) / rate:.2f} %")
         rows.append(cells)
     return head, rows
 

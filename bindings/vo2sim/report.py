@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .files import write_bytes_atomically, write_text_atomically  # noqa: E402
+from .predict.documents import search_rate_W  # noqa: E402
 from .study import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, load_thigh_vo2_data  # noqa: E402
 
 __all__ = ["write_report", "write_figures"]
@@ -221,8 +222,7 @@ def _winner_start(load: dict, doc: dict) -> str:
 
 
 def _search_rate(load: dict) -> str:
-    """The winner's rate as the search saw it (results older than the winner tolerance: the same)."""
-    rate = load.get("search", {}).get("metabolic_rate_W", load["metabolic_rate_W"])
+    rate = search_rate_W(load)
     return "-" if rate is None else f"{rate:.1f}"
 
 
@@ -276,7 +276,7 @@ def _decomposition_section(doc: dict, task) -> str:
     except Exception as e:  # the report is still written, and says why this part is missing
         return title + f"<p>The decomposition failed: {html.escape(f'{type(e).__name__}: {e}')}</p>"
     by_load = {l["load_W"]: l for l in doc["loads"]}
-    reported = [by_load[min(by_load, key=lambda h: abs(h - d.load_W))]["metabolic_rate_W"] for d in decs]
+    reported = [search_rate_W(by_load[min(by_load, key=lambda h: abs(h - d.load_W))]) for d in decs]
     engine = doc["settings"].get("task_engine", {}).get("relative_tolerance")
     engine = html.escape(f"{engine:g}" if engine is not None else "the engine default")
     parts = [title, f"""<p>Each winner simulated once more at CVODE tolerance {dc.DECOMPOSITION_TOLERANCE:g}

@@ -28,6 +28,19 @@ RESULTS_FORMAT = "vo2sim.predict_results"
 WINNER_TOLERANCE = 1e-8
 
 
+def simulate_winner(task, parameters, load_W: float, num_cycles: int, **options):
+    """A winner's final simulation: `parameters` at `load_W` at WINNER_TOLERANCE (options:
+    further KneeTask.simulate settings, e.g. output_interval_s)."""
+    return task.simulate(np.asarray(parameters, dtype=float), load_W=load_W, num_cycles=num_cycles,
+                         relative_tolerance=WINNER_TOLERANCE, absolute_tolerance=WINNER_TOLERANCE, **options)
+
+
+def search_rate_W(load: dict):
+    """A load's winning rate as the search saw it (at the task's tolerance): its `search` entry;
+    in results written before WINNER_TOLERANCE existed, the load's own rate, which was the search's."""
+    return load["search"]["metabolic_rate_W"] if "search" in load else load["metabolic_rate_W"]
+
+
 def best_trial(trials: List[dict]) -> dict:
     """The lowest-energy acceptable trial, or, if none is acceptable, the closest to it."""
     ok = [t for t in trials if t["acceptable"]]
@@ -76,16 +89,13 @@ def _nan_list(a) -> list:
 def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], conversion: dict) -> dict:
     win = best_trial(trials)  # none acceptable: the closest to acceptable, flagged
     # The winner once more, at WINNER_TOLERANCE, with its time series and per-muscle energies.
-    tight = dict(relative_tolerance=WINNER_TOLERANCE, absolute_tolerance=WINNER_TOLERANCE)
-    r = task.simulate(np.asarray(win["parameters"]), load_W=load, num_cycles=s.num_cycles, output_interval_s=0.01,
-                      **tight)
+    r = simulate_winner(task, win["parameters"], load, s.num_cycles, output_interval_s=0.01)
     model = task.established_energetics
     if model:
         # The established model's energy (integrated in the simulation) is the prediction; its
         # terms come from the fibre states sampled every 1 ms (docs/energetics_models.md).
         from ..energetics_models import evaluate_task_result
-        fine = task.simulate(np.asarray(win["parameters"]), load_W=load, num_cycles=s.num_cycles,
-                             output_interval_s=1e-3, **tight)
+        fine = simulate_winner(task, win["parameters"], load, s.num_cycles, output_interval_s=1e-3)
         terms = {k: v for k, v in evaluate_task_result(task, fine, models=(model,)).terms_W[model].items()
                  if k != "total_W"}
         rate = {c: m.established_metabolic_rate_W for c, m in r.per_muscle.items()}
