@@ -78,6 +78,7 @@ add_library(vo2sim SHARED
   src/knee/KneeMusclePath.cpp
   src/knee/LegKinematics.cpp
   src/task/KneeExtensionTask.cpp
+  src/task/PulseParameterLayout.cpp
   src/task/KneeTaskCvodeDriver.cpp
   src/task/KneeTaskSimbodyDriver.cpp
   src/task/KneeTaskSimulator.cpp

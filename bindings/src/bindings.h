@@ -29,6 +29,16 @@ inline std::vector<double> toVector(const Array& a, const char* name) {
     return std::vector<double>(a.data(), a.data() + a.size());
 }
 
+/// An integrator's counts under the names both results use (solver_stats, integrator_statistics).
+inline py::dict integratorStatistics(long steps, long rhsEvaluations, long jacobianEvaluations, long restarts) {
+    py::dict stats;
+    stats["steps"] = steps;
+    stats["rhs_evaluations"] = rhsEvaluations;
+    stats["jacobian_evaluations"] = jacobianEvaluations;
+    stats["restarts"] = restarts;
+    return stats;
+}
+
 /// Muscle options from their Python names (shared by every binding that builds muscles).
 vo2sim::Tsianos2012Muscle::Options makeMuscleOptions(const std::string& recruitment, int unitsPerFiberType,
                                                      const std::string& activationScaling,

@@ -7,89 +7,95 @@
 #include "vo2sim/MuscleExperiment.h"
 #include "vo2sim/Tsianos2012Muscle.h"
 
+#include <array>
+
 namespace vo2sim_py {
 
 using namespace vo2sim;
 
 namespace {
 
-py::dict trajectoryToDict(const MuscleTrajectory& r) {
-    py::dict d;
-    auto put = [&](const char* k, const std::vector<double>& v) { d[k] = toArray(v); };
-    put("time_s", r.time);
-    put("excitation", r.excitation);
-    put("effective_excitation", r.effectiveExcitation);
-    put("musculotendon_length_m", r.musculotendonLength);
-    put("musculotendon_speed_m_per_s", r.musculotendonSpeed);
-    put("tendon_force_N", r.tendonForce);
-    put("fiber_force_N", r.fiberForce);
-    put("active_force_N", r.activeForce);
-    put("fascicle_length_norm", r.fascicleLength);
-    put("fascicle_velocity_L0_per_s", r.fascicleVelocity);
-    put("tendon_length_norm", r.tendonLength);
-    const char* types[2] = {"slow", "fast"};
-    for (int i = 0; i < 2; ++i) {
-        const std::string t = types[i];
-        put(("activation_" + t).c_str(), r.activation[i]);
-        put(("recruited_fraction_" + t).c_str(), r.recruitedFraction[i]);
-        put(("activation_rate_" + t + "_W").c_str(), r.activationRate[i]);
-        put(("cross_bridge_rate_" + t + "_W").c_str(), r.crossBridgeRate[i]);
-        put(("recovery_rate_" + t + "_W").c_str(), r.recoveryRate[i]);
-        put(("initial_energy_" + t + "_J").c_str(), r.initialEnergy[i]);
-    }
-    put("activation_rate_W", r.activationRateTotal);
-    put("cross_bridge_rate_W", r.crossBridgeRateTotal);
-    put("recovery_rate_W", r.recoveryRateTotal);
-    put("basal_rate_W", r.basalRate);
-    put("metabolic_rate_W", r.metabolicRate);
-    put("mechanical_power_W", r.mechanicalPower);
-    put("heat_rate_W", r.heatRate);
-    put("metabolic_energy_J", r.metabolicEnergy);
-    put("activation_energy_J", r.activationEnergy);
-    put("cross_bridge_energy_J", r.crossBridgeEnergy);
-    put("recovery_energy_J", r.recoveryEnergy);
-    put("basal_energy_J", r.basalEnergy);
-    put("mechanical_work_J", r.mechanicalWork);
-    put("positive_work_J", r.positiveWork);
-    put("heat_J", r.heat);
-    put("final_state", r.finalState);
-    py::dict stats;
-    stats["steps"] = r.numSteps;
-    stats["rhs_evaluations"] = r.numRhsEvaluations;
-    stats["jacobian_evaluations"] = r.numJacobianEvaluations;
-    stats["restarts"] = r.numRestarts;
-    d["solver_stats"] = stats;
-    return d;
-}
+// Each field of the results named once, here, with its unit.
+void bindResults(py::module_& m) {
+    using T = MuscleTrajectory;
+    py::class_<T> t(m, "MuscleTrajectory",
+                    "The C++ result of one virtual experiment, sampled at time_s (vo2sim/MuscleTrajectory.h): "
+                    "forces N, rates W, energies J (time integrals from t = 0, integrated with the state); "
+                    "lengths in L0 (fascicle) or L0T (tendon) where the name ends in _norm; fascicle velocity "
+                    "in L0/s, negative shortening. vo2sim.MuscleTrajectory adds the protocol and the muscle.");
+    auto series = [&t](const char* name, std::vector<double> T::*field, const char* doc) {
+        t.def_property_readonly(name, [field](const T& r) { return toArray(r.*field); }, doc);
+    };
+    auto perType = [&t](const std::string& prefix, const std::string& suffix, std::array<std::vector<double>, 2> T::*field,
+                        const char* doc) {
+        const char* types[2] = {"slow", "fast"};
+        for (int i = 0; i < 2; ++i)
+            t.def_property_readonly((prefix + types[i] + suffix).c_str(),
+                                    [field, i](const T& r) { return toArray((r.*field)[i]); }, doc);
+    };
+    series("time_s", &T::time, "(s)");
+    series("excitation", &T::excitation, "u (0..1) driving the interval ending here");
+    series("effective_excitation", &T::effectiveExcitation, "U_eff (lumped) or u (discrete)");
+    series("musculotendon_length_m", &T::musculotendonLength, "L_MT (m)");
+    series("musculotendon_speed_m_per_s", &T::musculotendonSpeed, "dL_MT/dt (m/s)");
+    series("tendon_force_N", &T::tendonForce, "F_SE (N): the muscle's force on its path");
+    series("fiber_force_N", &T::fiberForce, "F_CE (N)");
+    series("active_force_N", &T::activeForce, "active part of F_CE (N)");
+    series("fascicle_length_norm", &T::fascicleLength, "L (L0 units)");
+    series("fascicle_velocity_L0_per_s", &T::fascicleVelocity, "V (L0/s, negative shortening)");
+    series("tendon_length_norm", &T::tendonLength, "L_SE (L0T units)");
+    perType("activation_", "", &T::activation, "per-type active state (0..1)");
+    perType("recruited_fraction_", "", &T::recruitedFraction, "per-type recruited PCSA share");
+    perType("activation_rate_", "_W", &T::activationRate, "per-type activation heat rate E_a (W)");
+    perType("cross_bridge_rate_", "_W", &T::crossBridgeRate, "per-type cross-bridge rate E_xb (W)");
+    perType("recovery_rate_", "_W", &T::recoveryRate, "per-type recovery rate E_rec (W)");
+    series("activation_rate_W", &T::activationRateTotal, "(W)");
+    series("cross_bridge_rate_W", &T::crossBridgeRateTotal, "(W)");
+    series("recovery_rate_W", &T::recoveryRateTotal, "(W)");
+    series("basal_rate_W", &T::basalRate, "(W), 0 unless enabled");
+    series("metabolic_rate_W", &T::metabolicRate, "total E (W)");
+    series("mechanical_power_W", &T::mechanicalPower, "P (W), positive when shortening");
+    series("heat_rate_W", &T::heatRate, "E - P (W)");
+    series("metabolic_energy_J", &T::metabolicEnergy, "(J)");
+    series("activation_energy_J", &T::activationEnergy, "(J)");
+    series("cross_bridge_energy_J", &T::crossBridgeEnergy, "(J)");
+    series("recovery_energy_J", &T::recoveryEnergy, "(J)");
+    series("basal_energy_J", &T::basalEnergy, "(J)");
+    perType("initial_energy_", "_J", &T::initialEnergy, "per-type activation + cross-bridge energy (J)");
+    series("mechanical_work_J", &T::mechanicalWork, "net work of the contractile element (J)");
+    series("positive_work_J", &T::positiveWork, "integral of max(P, 0) (J)");
+    series("heat_J", &T::heat, "(J)");
+    series("final_state", &T::finalState, "the state at the end (a start for another experiment)");
+    t.def_property_readonly("solver_stats", [](const T& r) {
+        return integratorStatistics(r.numSteps, r.numRhsEvaluations, r.numJacobianEvaluations, r.numRestarts);
+    }, "CVODE's steps, right-hand sides, Jacobians and restarts");
 
-py::dict outputsToDict(const Tsianos2012Muscle::Outputs& o) {
-    py::dict d;
-    d["fascicle_length_norm"] = o.fascicleLength;
-    d["fascicle_velocity_L0_per_s"] = o.fascicleVelocity;
-    d["tendon_length_norm"] = o.tendonLength;
-    d["effective_excitation"] = o.effectiveExcitation;
-    d["tendon_force_N"] = o.tendonForce;
-    d["fiber_force_N"] = o.fiberForce;
-    d["active_force_N"] = o.activeForce;
-    d["parallel_elastic_force_N"] = o.parallelElasticForce;
-    const char* types[2] = {"slow", "fast"};
-    for (int i = 0; i < 2; ++i) {
-        py::dict f;
-        f["recruited_fraction"] = o.fiberTypes[i].recruitedFraction;
-        f["activation"] = o.fiberTypes[i].activation;
-        f["activation_rate_W"] = o.fiberTypes[i].activationRate;
-        f["cross_bridge_rate_W"] = o.fiberTypes[i].crossBridgeRate;
-        f["recovery_rate_W"] = o.fiberTypes[i].recoveryRate;
-        d[types[i]] = f;
-    }
-    d["activation_rate_W"] = o.activationRate;
-    d["cross_bridge_rate_W"] = o.crossBridgeRate;
-    d["recovery_rate_W"] = o.recoveryRate;
-    d["basal_rate_W"] = o.basalRate;
-    d["metabolic_rate_W"] = o.metabolicRate;
-    d["mechanical_power_W"] = o.mechanicalPower;
-    d["heat_rate_W"] = o.heatRate;
-    return d;
+    using F = Tsianos2012Muscle::FiberTypeOutputs;
+    py::class_<F>(m, "FiberTypeOutputs", "One fibre type's part of MuscleOutputs")
+        .def_readonly("recruited_fraction", &F::recruitedFraction, "recruited share of this type's PCSA, 0..1")
+        .def_readonly("activation", &F::activation, "the type's active state, 0..1")
+        .def_readonly("activation_rate_W", &F::activationRate, "E_a,i (W)")
+        .def_readonly("cross_bridge_rate_W", &F::crossBridgeRate, "E_xb,i (W)")
+        .def_readonly("recovery_rate_W", &F::recoveryRate, "E_rec,i (W)");
+    using O = Tsianos2012Muscle::Outputs;
+    py::class_<O>(m, "MuscleOutputs", "The muscle's outputs at one state and input (Tsianos2012Muscle::calcOutputs)")
+        .def_readonly("fascicle_length_norm", &O::fascicleLength, "L (L0 units)")
+        .def_readonly("fascicle_velocity_L0_per_s", &O::fascicleVelocity, "V (L0/s, negative shortening)")
+        .def_readonly("tendon_length_norm", &O::tendonLength, "L_SE (L0T units)")
+        .def_readonly("effective_excitation", &O::effectiveExcitation, "U_eff (lumped) or U (discrete)")
+        .def_readonly("tendon_force_N", &O::tendonForce, "F_SE (N): the force the muscle applies to its path")
+        .def_readonly("fiber_force_N", &O::fiberForce, "F_CE (N)")
+        .def_readonly("active_force_N", &O::activeForce, "force of the active element (N)")
+        .def_readonly("parallel_elastic_force_N", &O::parallelElasticForce, "F_CE - active_force_N (N)")
+        .def_property_readonly("slow", [](const O& o) { return o.fiberTypes[0]; }, "the slow fibres' part")
+        .def_property_readonly("fast", [](const O& o) { return o.fiberTypes[1]; }, "the fast fibres' part")
+        .def_readonly("activation_rate_W", &O::activationRate, "(W)")
+        .def_readonly("cross_bridge_rate_W", &O::crossBridgeRate, "(W)")
+        .def_readonly("recovery_rate_W", &O::recoveryRate, "(W)")
+        .def_readonly("basal_rate_W", &O::basalRate, "(W)")
+        .def_readonly("metabolic_rate_W", &O::metabolicRate, "total (W)")
+        .def_readonly("mechanical_power_W", &O::mechanicalPower, "(W), positive when shortening")
+        .def_readonly("heat_rate_W", &O::heatRate, "metabolic_rate_W - mechanical_power_W (W)");
 }
 
 }  // namespace
@@ -110,6 +116,7 @@ Tsianos2012Muscle::Options makeMuscleOptions(const std::string& recruitment, int
 }
 
 void bindMuscle(py::module_& m) {
+    bindResults(m);
     // ---- fiber types and tissue -----------------------------------------------------------
     py::class_<FiberType>(m, "FiberType", "One Virtual Muscle fiber type (SI; times in s)")
         .def_readonly("name", &FiberType::name)
@@ -332,7 +339,7 @@ void bindMuscle(py::module_& m) {
                 throw InvalidParameter("calc_outputs", "state size", double(yy.size()),
                                        "must be " + std::to_string(mu.getNumStates()));
             mu.validateInputs({U, lmt}, "calc_outputs");
-            return outputsToDict(mu.calcOutputs({U, lmt}, yy.data()));
+            return mu.calcOutputs({U, lmt}, yy.data());
         }, py::arg("excitation"), py::arg("musculotendon_length_m"), py::arg("state"));
 
     // ---- experiments ------------------------------------------------------------------------
@@ -401,15 +408,11 @@ void bindMuscle(py::module_& m) {
         }, py::arg("state"))
         .def("simulate", [](const MuscleExperiment& e, double duration, double dt,
                             const IntegratorSettings& s) {
-            MuscleTrajectory r;
-            {
-                py::gil_scoped_release release;
-                r = e.simulate(duration, dt, s);
-            }
-            return trajectoryToDict(r);
+            py::gil_scoped_release release;
+            return e.simulate(duration, dt, s);
         }, py::arg("duration_s"), py::arg("output_interval_s"),
            py::arg("settings") = IntegratorSettings(),
-           "Integrate with CVODE; returns a dict of NumPy arrays (the GIL is released)");
+           "Integrate with CVODE; returns a MuscleTrajectory (the GIL is released)");
 
 }
 

@@ -1,9 +1,12 @@
-// Bindings of the knee-extension task: one simulation, or a batch on all cores with the GIL
-// released.
+// Bindings of the knee-extension task: its settings, results and pulse layout as classes (each
+// field named here once), and one simulation or a batch on all cores with the GIL released.
 #include "bindings.h"
 
 #include "vo2sim/KneeExtensionTask.h"
+#include "vo2sim/PulseParameterLayout.h"
 
+#include <algorithm>
+#include <limits>
 #include <memory>
 
 namespace vo2sim_py {
@@ -12,88 +15,268 @@ using namespace vo2sim;
 
 namespace {
 
-KneeExtensionTask::Settings makeSettings(double load, int cycles, int averagingCycle, const std::string& integrator,
-                                         double rtol, double atol, double accuracy, double maxStep, double dt,
-                                         long maxSteps, double velocityFactor, double restartStep,
-                                         const std::string& rhs, const std::string& effectiveExcitation,
-                                         bool locateRiseFall) {
-    KneeExtensionTask::Settings s;
-    s.locateRiseFallSwitches = locateRiseFall;
-    s.restartStep_s = restartStep;
-    s.rightHandSide = KneeExtensionTask::parseRightHandSide(rhs);
-    s.effectiveExcitation = KneeExtensionTask::parseEffectiveExcitation(effectiveExcitation);
-    s.maxStepsPerSegment = maxSteps;
-    s.fascicleVelocityToleranceFactor = velocityFactor;
-    s.load_W = load;
-    s.numCycles = cycles;
-    s.averagingCycle = averagingCycle;
-    s.integrator = KneeExtensionTask::parseIntegrator(integrator);
-    s.relativeTolerance = rtol;
-    s.absoluteTolerance = atol;
-    s.accuracy = accuracy;
-    s.maxStep_s = maxStep;
-    s.outputInterval_s = dt;
-    return s;
+using Settings = KneeExtensionTask::Settings;
+const char* const SettingsWhere = "knee task settings";
+
+std::string reprOf(const py::handle& v) { return py::repr(v).cast<std::string>(); }
+
+// NumPy's bool scalar is no Python bool, but is as little a number or a count.
+bool isBool(const py::handle& v) {
+    const std::string type = Py_TYPE(v.ptr())->tp_name;
+    return PyBool_Check(v.ptr()) || type == "numpy.bool_" || type == "numpy.bool";
 }
 
-py::dict resultToDict(const KneeExtensionTask::Result& r) {
-    py::dict d;
-    d["time_s"] = toArray(r.time_s);
-    d["knee_angle_deg"] = toArray(r.kneeAngle_deg);
-    d["knee_speed_deg_s"] = toArray(r.kneeSpeed_deg_s);
-    d["target_angle_deg"] = toArray(r.targetAngle_deg);
-    d["movement_error_deg2s_per_cycle"] = toArray(r.movementError_deg2s);
-    d["total_movement_error_deg2s"] = r.totalMovementError_deg2s;
-    d["averaging_cycle"] = r.averagingCycle;
-    d["metabolic_rate_W"] = r.metabolicRate_W;
-    d["established_metabolic_rate_W"] = r.establishedMetabolicRate_W;
-    d["activation_W"] = r.activation_W;
-    d["cross_bridge_W"] = r.crossBridge_W;
-    d["recovery_W"] = r.recovery_W;
-    d["basal_W"] = r.basal_W;
-    d["cycle_metabolic_rate_W"] = toArray(r.cycleMetabolicRate_W);
-    d["musculotendon_work_J"] = r.musculotendonWork_J;
-    d["ergometer_load_W"] = r.ergometerLoad_W;
-    d["ergometer_mean_power_W"] = r.ergometerMeanPower_W;
-    d["cycle_musculotendon_work_J"] = toArray(r.cycleMusculotendonWork_J);
-    d["cycle_mechanical_energy_change_J"] = toArray(r.cycleMechanicalEnergyChange_J);
-    d["cycle_ergometer_work_J"] = toArray(r.cycleErgometerWork_J);
-    py::dict muscles;
-    for (const auto& m : r.muscles) {
-        py::dict e;
-        e["metabolic_rate_W"] = m.metabolicRate_W;
-        e["activation_W"] = m.activation_W;
-        e["cross_bridge_W"] = m.crossBridge_W;
-        e["recovery_W"] = m.recovery_W;
-        e["basal_W"] = m.basal_W;
-        e["musculotendon_work_J"] = m.musculotendonWork_J;
-        e["active_work_J"] = m.activeWork_J;
-        e["established_metabolic_rate_W"] = m.establishedMetabolicRate_W;
-        e["excitation"] = toArray(m.excitation);
-        e["tendon_force_N"] = toArray(m.tendonForce_N);
-        e["fascicle_length_norm"] = toArray(m.fascicleLength_norm);
-        e["activation"] = toArray(m.activation);
-        e["fascicle_velocity_L0_per_s"] = toArray(m.fascicleVelocity_L0_per_s);
-        e["fiber_force_N"] = toArray(m.fiberForce_N);
-        e["active_force_N"] = toArray(m.activeForce_N);
-        e["force_length_multiplier"] = toArray(m.forceLengthMultiplier);
-        muscles[m.code.c_str()] = e;
-    }
-    d["per_muscle"] = muscles;
-    py::dict stats;
-    stats["steps"] = r.numSteps;
-    stats["rhs_evaluations"] = r.numRhsEvaluations;
-    stats["jacobian_evaluations"] = r.numJacobianEvaluations;
-    stats["restarts"] = r.numRestarts;
-    stats["imposed_effective_excitations"] = r.numImposedEffectiveExcitations;
-    d["integrator_statistics"] = stats;
-    return d;
+// The settings' fields, each named once: a property per field that refuses what a conversion
+// would silently change (True as 1, 2.7 truncated to 2, "3e-5" parsed), naming the field.
+void defNumber(py::class_<Settings>& c, const char* name, double Settings::*field, const char* doc) {
+    c.def_property(name, [field](const Settings& s) { return s.*field; },
+                   [field, name](Settings& s, const py::object& v) {
+                       if (isBool(v) || PyUnicode_Check(v.ptr()) || PyBytes_Check(v.ptr()) || PyComplex_Check(v.ptr()) ||
+                           !(PyFloat_Check(v.ptr()) || PyIndex_Check(v.ptr()) || PyObject_HasAttrString(v.ptr(), "__float__")))
+                           throw InvalidParameter(SettingsWhere, name, reprOf(v), "must be a number");
+                       s.*field = v.cast<double>();
+                   }, doc);
+}
+
+template <class I>
+void defInteger(py::class_<Settings>& c, const char* name, I Settings::*field, const char* doc) {
+    c.def_property(name, [field](const Settings& s) { return s.*field; },
+                   [field, name](Settings& s, const py::object& v) {
+                       if (isBool(v) || !PyIndex_Check(v.ptr()))
+                           throw InvalidParameter(SettingsWhere, name, reprOf(v), "must be an integer");
+                       const long long x = py::int_(v).cast<long long>();
+                       if (x < (long long)std::numeric_limits<I>::min() || x > (long long)std::numeric_limits<I>::max())
+                           throw InvalidParameter(SettingsWhere, name, reprOf(v), "out of the integer range");
+                       s.*field = I(x);
+                   }, doc);
+}
+
+void defFlag(py::class_<Settings>& c, const char* name, bool Settings::*field, const char* doc) {
+    c.def_property(name, [field](const Settings& s) { return s.*field; },
+                   [field, name](Settings& s, const py::object& v) {
+                       if (!isBool(v)) throw InvalidParameter(SettingsWhere, name, reprOf(v), "must be True or False");
+                       s.*field = v.cast<bool>();
+                   }, doc);
+}
+
+template <class E>
+void defChoice(py::class_<Settings>& c, const char* name, E Settings::*field, E (*parse)(const std::string&),
+               std::string (*nameOf)(E), const char* doc) {
+    c.def_property(name, [field, nameOf](const Settings& s) { return nameOf(s.*field); },
+                   [field, name, parse](Settings& s, const py::object& v) {
+                       if (!PyUnicode_Check(v.ptr())) throw InvalidParameter(SettingsWhere, name, reprOf(v), "must be a name");
+                       s.*field = parse(v.cast<std::string>());
+                   }, doc);
+}
+
+void bindSettings(py::module_& m) {
+    py::class_<Settings> c(m, "KneeTaskSettings",
+                           "The knee task's simulation settings (KneeExtensionTask::Settings; defaults from C++, "
+                           "docs/knee_task.md). Fields refuse values of the wrong kind; validate() checks the ranges, "
+                           "as every simulation does.");
+    c.def(py::init<>());
+    defNumber(c, "load_W", &Settings::load_W, "ergometer load P_erg (W), the mean power of the ergometer law");
+    defInteger(c, "num_cycles", &Settings::numCycles, "cycles simulated from rest");
+    defInteger(c, "averaging_cycle", &Settings::averagingCycle, "cycle (0-based) whose mean rates are reported; -1: the last");
+    defChoice(c, "integrator", &Settings::integrator, &KneeExtensionTask::parseIntegrator,
+              &KneeExtensionTask::getIntegratorName, "cvode | cpodes | rkmerson");
+    defNumber(c, "relative_tolerance", &Settings::relativeTolerance, "CVODE's relative tolerance");
+    defNumber(c, "absolute_tolerance", &Settings::absoluteTolerance,
+              "CVODE's absolute tolerance, a fraction of each state's typical magnitude");
+    defNumber(c, "accuracy", &Settings::accuracy, "accuracy of Simbody's integrators (cpodes, rkmerson)");
+    defNumber(c, "max_step_s", &Settings::maxStep_s, "largest step (s); 0: no limit");
+    defInteger(c, "max_steps_per_segment", &Settings::maxStepsPerSegment, "internal steps allowed between two stops");
+    defNumber(c, "fascicle_velocity_tolerance_factor", &Settings::fascicleVelocityToleranceFactor,
+              "CVODE's relative tolerance on the fascicle velocities, as a multiple of relative_tolerance");
+    defNumber(c, "restart_step_s", &Settings::restartStep_s, "CVODE's first step after every stop (s)");
+    defChoice(c, "right_hand_side", &Settings::rightHandSide, &KneeExtensionTask::parseRightHandSide,
+              &KneeExtensionTask::getRightHandSideName, "CVODE's right-hand side: compiled | simbody");
+    defChoice(c, "effective_excitation", &Settings::effectiveExcitation, &KneeExtensionTask::parseEffectiveExcitation,
+              &KneeExtensionTask::getEffectiveExcitationName,
+              "the lumped muscles' U_eff: exact (closed form between stops) | integrated");
+    defFlag(c, "locate_rise_fall_switches", &Settings::locateRiseFallSwitches,
+            "hold each unit's rise/fall branch and stop where f_int and f_eff cross");
+    defNumber(c, "output_interval_s", &Settings::outputInterval_s, "sampling interval of the time series (s); 0: none");
+    c.def("validate", [](const Settings& s) { KneeExtensionTask::validateSettings(s); },
+          "raise InvalidParameterError naming the first setting out of its range");
+    c.def("__repr__", [](const py::object& self) {
+        std::string out = "KneeTaskSettings(";
+        bool first = true;
+        const py::object property = py::module_::import("builtins").attr("property");
+        for (const auto& item : py::type::of(self).attr("__dict__").attr("items")()) {
+            const py::tuple kv = py::reinterpret_borrow<py::tuple>(item);
+            if (!py::isinstance(kv[1], property)) continue;
+            const std::string key = kv[0].cast<std::string>();
+            out += (first ? "" : ", ") + key + "=" + reprOf(self.attr(key.c_str()));
+            first = false;
+        }
+        return out + ")";
+    });
+}
+
+template <class C>
+void defSeries(py::class_<C>& c, const char* name, std::vector<double> C::*field, const char* doc) {
+    c.def_property_readonly(name, [field](const C& r) { return toArray(r.*field); }, doc);
 }
 
 py::array_t<double> matrix(const std::vector<double>& v, int rows, int cols) {
     py::array_t<double> a({rows, cols});
     std::copy(v.begin(), v.end(), a.mutable_data());
     return a;
+}
+
+void bindResults(py::module_& m) {
+    using MuscleResult = KneeExtensionTask::MuscleResult;
+    using Result = KneeExtensionTask::Result;
+    using BatchResult = KneeExtensionTask::BatchResult;
+
+    py::class_<MuscleResult> mr(m, "MuscleTaskResult",
+                                "One muscle's part of a knee-task simulation (over the averaging cycle unless said "
+                                "otherwise; time series at the output interval)");
+    mr.def_readonly("code", &MuscleResult::code)
+        .def_readonly("metabolic_rate_W", &MuscleResult::metabolicRate_W, "mean total")
+        .def_readonly("activation_W", &MuscleResult::activation_W)
+        .def_readonly("cross_bridge_W", &MuscleResult::crossBridge_W)
+        .def_readonly("recovery_W", &MuscleResult::recovery_W)
+        .def_readonly("basal_W", &MuscleResult::basal_W)
+        .def_readonly("musculotendon_work_J", &MuscleResult::musculotendonWork_J, "work done on the leg over the cycle")
+        .def_readonly("active_work_J", &MuscleResult::activeWork_J, "work of the active contractile element")
+        .def_readonly("established_metabolic_rate_W", &MuscleResult::establishedMetabolicRate_W,
+                      "the task's established energetics model (NaN if none)");
+    defSeries(mr, "excitation", &MuscleResult::excitation, "time series, 0..1");
+    defSeries(mr, "tendon_force_N", &MuscleResult::tendonForce_N, "time series");
+    defSeries(mr, "fascicle_length_norm", &MuscleResult::fascicleLength_norm, "L / L0");
+    defSeries(mr, "activation", &MuscleResult::activation, "active state sum_i Fpcsa_i R_i Af_i, 0..1");
+    defSeries(mr, "fascicle_velocity_L0_per_s", &MuscleResult::fascicleVelocity_L0_per_s, "negative shortening");
+    defSeries(mr, "fiber_force_N", &MuscleResult::fiberForce_N, "F_CE");
+    defSeries(mr, "active_force_N", &MuscleResult::activeForce_N, "the active element's part of F_CE");
+    defSeries(mr, "force_length_multiplier", &MuscleResult::forceLengthMultiplier, "PCSA-weighted FL(L)");
+    mr.def("__repr__", [](const MuscleResult& r) {
+        return "MuscleTaskResult(" + r.code + ", metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ")";
+    });
+
+    py::class_<Result> res(m, "TaskResult", "One simulation of the knee task. Angles follow the study (deg, 180 = straight).");
+    defSeries(res, "time_s", &Result::time_s, "sample times");
+    defSeries(res, "knee_angle_deg", &Result::kneeAngle_deg, "study knee angle");
+    defSeries(res, "knee_speed_deg_s", &Result::kneeSpeed_deg_s, "its rate");
+    defSeries(res, "target_angle_deg", &Result::targetAngle_deg, "the target sinusoid");
+    defSeries(res, "movement_error_deg2s_per_cycle", &Result::movementError_deg2s, "integral of (theta - theta_d)^2 per cycle");
+    res.def_readonly("total_movement_error_deg2s", &Result::totalMovementError_deg2s, "over the whole bout (the study's cost term)")
+        .def_readonly("averaging_cycle", &Result::averagingCycle)
+        .def_readonly("metabolic_rate_W", &Result::metabolicRate_W, "mean over the averaging cycle, all muscles")
+        .def_readonly("established_metabolic_rate_W", &Result::establishedMetabolicRate_W,
+                      "the same, the task's established model (NaN if none)")
+        .def_readonly("activation_W", &Result::activation_W)
+        .def_readonly("cross_bridge_W", &Result::crossBridge_W)
+        .def_readonly("recovery_W", &Result::recovery_W)
+        .def_readonly("basal_W", &Result::basal_W);
+    defSeries(res, "cycle_metabolic_rate_W", &Result::cycleMetabolicRate_W, "mean metabolic rate of every cycle");
+    res.def_readonly("musculotendon_work_J", &Result::musculotendonWork_J, "all muscles, averaging cycle")
+        .def_readonly("ergometer_load_W", &Result::ergometerLoad_W, "P of the ergometer law")
+        .def_readonly("ergometer_mean_power_W", &Result::ergometerMeanPower_W,
+                      "absorbed on the simulated motion, averaging cycle");
+    defSeries(res, "cycle_musculotendon_work_J", &Result::cycleMusculotendonWork_J, "muscle work on the leg per cycle");
+    defSeries(res, "cycle_mechanical_energy_change_J", &Result::cycleMechanicalEnergyChange_J,
+              "change of the leg's kinetic + potential energy per cycle");
+    defSeries(res, "cycle_ergometer_work_J", &Result::cycleErgometerWork_J, "work absorbed by the ergometer per cycle");
+    res.def_property_readonly("per_muscle", [](const py::object& self) {
+        const Result& r = self.cast<const Result&>();
+        py::dict d;
+        for (const auto& mu : r.muscles)
+            d[mu.code.c_str()] = py::cast(&mu, py::return_value_policy::reference_internal, self);
+        return d;
+    }, "{code: MuscleTaskResult}, in the model's muscle order");
+    res.def_property_readonly("integrator_statistics", [](const Result& r) {
+        py::dict stats = integratorStatistics(r.numSteps, r.numRhsEvaluations, r.numJacobianEvaluations, r.numRestarts);
+        stats["imposed_effective_excitations"] = r.numImposedEffectiveExcitations;
+        return stats;
+    }, "steps, right-hand sides, Jacobians, restarts and the muscles whose U_eff was imposed");
+    res.def_property_readonly("acceptable", &Result::isAcceptable,
+                              "the study's criterion on the averaging cycle: movement error <= 5 deg^2 s");
+    res.def("__repr__", [](const Result& r) {
+        return "TaskResult(metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ", movement error " +
+               (r.movementError_deg2s.empty() ? std::string("none") : std::to_string(r.movementError_deg2s.back())) +
+               " deg^2 s in the last cycle, acceptable=" + (r.isAcceptable() ? "True" : "False") + ")";
+    });
+
+    py::class_<BatchResult> br(m, "BatchResult",
+                               "Summaries of many simulations; row i belongs to parameter set i. Failed sets have "
+                               "status 1, NaN values and their error message in errors.");
+    auto perSet = [&br](const char* name, std::vector<double> BatchResult::*field, const char* doc) {
+        br.def_property_readonly(name, [field](const BatchResult& r) { return toArray(r.*field); }, doc);
+    };
+    auto perMuscle = [&br](const char* name, std::vector<double> BatchResult::*field, const char* doc) {
+        br.def_property_readonly(name, [field](const BatchResult& r) { return matrix(r.*field, r.numSets, r.numMuscles); }, doc);
+    };
+    br.def_property_readonly("movement_error_deg2s_per_cycle", [](const BatchResult& r) {
+        return matrix(r.movementError_deg2s, r.numSets, r.numCycles);
+    }, "sets x cycles");
+    perSet("total_movement_error_deg2s", &BatchResult::totalMovementError_deg2s, "over the whole bout");
+    perSet("metabolic_rate_W", &BatchResult::metabolicRate_W, "mean over the averaging cycle, all muscles");
+    perSet("ergometer_mean_power_W", &BatchResult::ergometerMeanPower_W, "absorbed, averaging cycle");
+    perSet("activation_W", &BatchResult::activation_W, "");
+    perSet("cross_bridge_W", &BatchResult::crossBridge_W, "");
+    perSet("recovery_W", &BatchResult::recovery_W, "");
+    perSet("basal_W", &BatchResult::basal_W, "0 unless the task includes basal metabolism");
+    perSet("musculotendon_work_J", &BatchResult::musculotendonWork_J, "all muscles' work on the leg, averaging cycle");
+    perMuscle("muscle_metabolic_rate_W", &BatchResult::muscleMetabolicRate_W, "sets x muscles");
+    perMuscle("muscle_activation_W", &BatchResult::muscleActivation_W, "sets x muscles, per term as MuscleTaskResult");
+    perMuscle("muscle_cross_bridge_W", &BatchResult::muscleCrossBridge_W, "sets x muscles");
+    perMuscle("muscle_recovery_W", &BatchResult::muscleRecovery_W, "sets x muscles");
+    perSet("established_metabolic_rate_W", &BatchResult::establishedMetabolicRate_W,
+           "the task's established model (NaN if none)");
+    perMuscle("muscle_established_metabolic_rate_W", &BatchResult::muscleEstablishedMetabolicRate_W, "sets x muscles");
+    br.def_property_readonly("status", [](const BatchResult& r) {
+        py::array_t<int> a(r.status.size());
+        std::copy(r.status.begin(), r.status.end(), a.mutable_data());
+        return a;
+    }, "0: ok; 1: failed (values NaN)");
+    br.def_property_readonly("ok", [](const BatchResult& r) {
+        py::array_t<bool> a(r.status.size());
+        std::transform(r.status.begin(), r.status.end(), a.mutable_data(), [](int s) { return s == 0; });
+        return a;
+    }, "status == 0");
+    br.def_readonly("errors", &BatchResult::errors, "per set, empty when ok");
+    br.def_property_readonly("muscle_codes", [](const BatchResult& r) { return py::tuple(py::cast(r.muscleCodes)); },
+                             "the columns of the per-muscle matrices");
+    br.def("__repr__", [](const BatchResult& r) {
+        return "BatchResult(" + std::to_string(r.numSets) + " sets, " +
+               std::to_string(std::count(r.status.begin(), r.status.end(), 0)) + " ok)";
+    });
+}
+
+void bindPulseLayout(py::module_& m) {
+    using L = PulseParameterLayout;
+    py::class_<L>(m, "PulseParameterLayout",
+                  "The study's optimization variables: per free muscle (amplitude, phase_s, duration_s) of a periodic "
+                  "rectangular pulse; amplitude in [0, 1], phase in (-T/2, T/2], duration in [0, T] "
+                  "(vo2sim/PulseParameterLayout.h)")
+        .def_readonly_static("parameters_per_muscle", &L::ParametersPerMuscle)
+        .def_readonly_static("phase_margin", &L::PhaseMargin)
+        .def_property_readonly("muscle_codes", [](const L& l) { return py::tuple(py::cast(l.getMuscleCodes())); })
+        .def_property_readonly("muscle_indices", [](const L& l) { return py::tuple(py::cast(l.getMuscleIndices())); },
+                               "the free muscles' positions among the model's")
+        .def_property_readonly("num_parameters", &L::getNumParameters)
+        .def_property_readonly("num_model_muscles", &L::getNumModelMuscles)
+        .def_property_readonly("period_s", &L::getPeriod)
+        .def_property_readonly("parameter_names", &L::getParameterNames)
+        .def_property_readonly("lower_bounds", [](const L& l) { return toArray(l.getLowerBounds()); },
+                               "the ranges' lower ends (the phase's, -T/2, excluded)")
+        .def_property_readonly("upper_bounds", [](const L& l) { return toArray(l.getUpperBounds()); })
+        .def_property_readonly("search_lower_bounds", [](const L& l) { return toArray(l.getSearchLowerBounds()); },
+                               "the optimizers' closed box: the phase at -T/2 + phase_margin T")
+        .def("check", [](const L& l, const Array& p, const std::string& where) {
+            l.checkParameters(toVector(p, "parameters"), where);
+        }, py::arg("parameters"), py::arg("where") = "knee task",
+           "raise InvalidParameterError naming the muscle and parameter of the first value out of range")
+        .def("expand", [](const L& l, const Array& p) { return toArray(l.expand(toVector(p, "parameters"))); },
+             py::arg("parameters"), "the model's full vector, the other muscles unexcited")
+        .def("select", [](const L& l, const Array& p) { return toArray(l.select(toVector(p, "parameters"))); },
+             py::arg("full_parameters"), "this layout's values of a model's full vector")
+        .def("__repr__", [](const L& l) {
+            return "PulseParameterLayout(" + std::to_string(l.getNumMuscles()) + " muscles, " +
+                   std::to_string(l.getNumParameters()) + " parameters)";
+        });
 }
 
 /// A Python callable as an Excitation. The GIL is taken for each call and for the release of
@@ -118,25 +301,9 @@ void bindTask(py::module_& m) {
                    "u(t) = f(t) for a Python callable: the slow path (called with the GIL at every "
                    "right-hand side, no breakpoints known to the integrator)");
 
-    m.def("knee_task_default_settings", []() {
-        const KneeExtensionTask::Settings s;
-        py::dict d;
-        d["load_W"] = s.load_W;
-        d["num_cycles"] = s.numCycles;
-        d["averaging_cycle"] = s.averagingCycle;
-        d["integrator"] = KneeExtensionTask::getIntegratorName(s.integrator);
-        d["relative_tolerance"] = s.relativeTolerance;
-        d["absolute_tolerance"] = s.absoluteTolerance;
-        d["accuracy"] = s.accuracy;
-        d["max_step_s"] = s.maxStep_s;
-        d["max_steps_per_segment"] = s.maxStepsPerSegment;
-        d["fascicle_velocity_tolerance_factor"] = s.fascicleVelocityToleranceFactor;
-        d["restart_step_s"] = s.restartStep_s;
-        d["right_hand_side"] = KneeExtensionTask::getRightHandSideName(s.rightHandSide);
-        d["effective_excitation"] = KneeExtensionTask::getEffectiveExcitationName(s.effectiveExcitation);
-        d["locate_rise_fall_switches"] = s.locateRiseFallSwitches;
-        return d;
-    }, "The C++ defaults of the knee task's settings (the Python API's defaults)");
+    bindSettings(m);
+    bindResults(m);
+    bindPulseLayout(m);
 
     py::class_<KneeExtensionTask, std::shared_ptr<KneeExtensionTask>>(m, "KneeExtensionTask")
         .def(py::init([](const KneeModel& model, const Tsianos2012Energetics& energetics, const std::string& recruitment,
@@ -171,13 +338,14 @@ void bindTask(py::module_& m) {
             return toArray(t.loadParameterSet(path));
         }, py::arg("path"))
         .def("typical_parameter_set", [](const KneeExtensionTask& t) { return toArray(t.getTypicalParameterSet()); })
-        .def("simulate", [](const KneeExtensionTask& t, py::object input, double load, int cycles, int avg,
-                            const std::string& integrator, double rtol, double atol, double accuracy, double maxStep,
-                            double dt, long maxSteps, double velocityFactor, double restartStep, const std::string& rhs,
-                            const std::string& effectiveExcitation, bool locateRiseFall) {
-            const KneeExtensionTask::Settings s =
-                makeSettings(load, cycles, avg, integrator, rtol, atol, accuracy, maxStep, dt, maxSteps, velocityFactor,
-                             restartStep, rhs, effectiveExcitation, locateRiseFall);
+        .def("pulse_layout", &KneeExtensionTask::getPulseLayout, py::arg("quadriceps_only") = false,
+             "the parameter layout of all the model's muscles, or of the quadriceps alone")
+        .def_property_readonly_static("quadriceps_codes", [](const py::object&) {
+            return py::tuple(py::cast(KneeExtensionTask::getQuadricepsCodes()));
+        }, "the knee extensors whose energy is the knee-extensor VO2")
+        .def_readonly_static("acceptable_movement_error_deg2s", &KneeExtensionTask::AcceptableMovementError_deg2s,
+                             "the study's limit of acceptable kinematics (deg^2 s, averaging cycle)")
+        .def("simulate", [](const KneeExtensionTask& t, py::object input, const Settings& s) {
             std::vector<Excitation> excitations;
             const bool isExcitations = py::isinstance<py::list>(input) || py::isinstance<py::tuple>(input)
                                            ? py::len(input) > 0 && py::isinstance<Excitation>(input[py::int_(0)])
@@ -187,78 +355,21 @@ void bindTask(py::module_& m) {
             } else {
                 excitations = t.makeExcitations(toVector(input.cast<Array>(), "parameters"));
             }
-            KneeExtensionTask::Result r;
-            {
-                py::gil_scoped_release release;
-                r = t.simulate(excitations, s);
-            }
-            return resultToDict(r);
-        }, py::arg("parameters"), py::arg("load_W") = 0.0, py::arg("num_cycles") = KneeExtensionTask::Settings().numCycles,
-           py::arg("averaging_cycle") = -1, py::arg("integrator") = "cvode",
-           py::arg("relative_tolerance") = KneeExtensionTask::Settings().relativeTolerance,
-           py::arg("absolute_tolerance") = KneeExtensionTask::Settings().absoluteTolerance,
-           py::arg("accuracy") = KneeExtensionTask::Settings().accuracy, py::arg("max_step_s") = 0.0,
-           py::arg("output_interval_s") = KneeExtensionTask::Settings().outputInterval_s,
-           py::arg("max_steps_per_segment") = KneeExtensionTask::Settings().maxStepsPerSegment,
-           py::arg("fascicle_velocity_tolerance_factor") = KneeExtensionTask::Settings().fascicleVelocityToleranceFactor,
-           py::arg("restart_step_s") = KneeExtensionTask::Settings().restartStep_s,
-           py::arg("right_hand_side") = KneeExtensionTask::getRightHandSideName(KneeExtensionTask::Settings().rightHandSide),
-           py::arg("effective_excitation") =
-               KneeExtensionTask::getEffectiveExcitationName(KneeExtensionTask::Settings().effectiveExcitation),
-           py::arg("locate_rise_fall_switches") = KneeExtensionTask::Settings().locateRiseFallSwitches,
-           "Simulate one parameter set (39 or 12 values) or a list of one Excitation per muscle; "
-           "returns a dict of NumPy arrays and numbers (the GIL is released)")
+            py::gil_scoped_release release;
+            return t.simulate(excitations, s);
+        }, py::arg("parameters"), py::arg("settings") = Settings(),
+           "Simulate one parameter set (39 or 12 values) or a list of one Excitation per muscle (the GIL is released)")
         .def("simulate_batch", [](const KneeExtensionTask& t, py::array_t<double, py::array::c_style | py::array::forcecast> P,
-                                  double load, int cycles, int avg, const std::string& integrator, double rtol,
-                                  double atol, double accuracy, double maxStep, long maxSteps, double velocityFactor,
-                                  double restartStep, const std::string& rhs, const std::string& effectiveExcitation,
-                                  bool locateRiseFall, int threads) {
+                                  const Settings& settings, int threads) {
             if (P.ndim() != 2)
                 throw InvalidParameter("simulate_batch", "parameters dimensions", double(P.ndim()),
                                        "must be a 2-D array (sets x 39, or sets x 12)");
-            const KneeExtensionTask::Settings s =
-                makeSettings(load, cycles, avg, integrator, rtol, atol, accuracy, maxStep, 0.0, maxSteps, velocityFactor,
-                             restartStep, rhs, effectiveExcitation, locateRiseFall);
+            Settings s = settings;
+            s.outputInterval_s = 0;  // summaries only
             const int n = int(P.shape(0)), cols = int(P.shape(1));
-            KneeExtensionTask::BatchResult r;
-            {
-                py::gil_scoped_release release;
-                r = t.simulateBatch(P.data(), n, cols, s, threads);
-            }
-            py::dict d;
-            d["movement_error_deg2s_per_cycle"] = matrix(r.movementError_deg2s, n, r.numCycles);
-            d["total_movement_error_deg2s"] = toArray(r.totalMovementError_deg2s);
-            d["metabolic_rate_W"] = toArray(r.metabolicRate_W);
-            d["ergometer_mean_power_W"] = toArray(r.ergometerMeanPower_W);
-            d["activation_W"] = toArray(r.activation_W);
-            d["cross_bridge_W"] = toArray(r.crossBridge_W);
-            d["recovery_W"] = toArray(r.recovery_W);
-            d["basal_W"] = toArray(r.basal_W);
-            d["musculotendon_work_J"] = toArray(r.musculotendonWork_J);
-            d["muscle_metabolic_rate_W"] = matrix(r.muscleMetabolicRate_W, n, r.numMuscles);
-            d["muscle_activation_W"] = matrix(r.muscleActivation_W, n, r.numMuscles);
-            d["muscle_cross_bridge_W"] = matrix(r.muscleCrossBridge_W, n, r.numMuscles);
-            d["muscle_recovery_W"] = matrix(r.muscleRecovery_W, n, r.numMuscles);
-            d["established_metabolic_rate_W"] = toArray(r.establishedMetabolicRate_W);
-            d["muscle_established_metabolic_rate_W"] = matrix(r.muscleEstablishedMetabolicRate_W, n, r.numMuscles);
-            py::array_t<int> status(n);
-            std::copy(r.status.begin(), r.status.end(), status.mutable_data());
-            d["status"] = status;
-            d["errors"] = r.errors;
-            return d;
-        }, py::arg("parameters"), py::arg("load_W") = 0.0,
-           py::arg("num_cycles") = KneeExtensionTask::Settings().numCycles, py::arg("averaging_cycle") = -1,
-           py::arg("integrator") = "cvode", py::arg("relative_tolerance") = KneeExtensionTask::Settings().relativeTolerance,
-           py::arg("absolute_tolerance") = KneeExtensionTask::Settings().absoluteTolerance,
-           py::arg("accuracy") = KneeExtensionTask::Settings().accuracy, py::arg("max_step_s") = 0.0,
-           py::arg("max_steps_per_segment") = KneeExtensionTask::Settings().maxStepsPerSegment,
-           py::arg("fascicle_velocity_tolerance_factor") = KneeExtensionTask::Settings().fascicleVelocityToleranceFactor,
-           py::arg("restart_step_s") = KneeExtensionTask::Settings().restartStep_s,
-           py::arg("right_hand_side") = KneeExtensionTask::getRightHandSideName(KneeExtensionTask::Settings().rightHandSide),
-           py::arg("effective_excitation") =
-               KneeExtensionTask::getEffectiveExcitationName(KneeExtensionTask::Settings().effectiveExcitation),
-           py::arg("locate_rise_fall_switches") = KneeExtensionTask::Settings().locateRiseFallSwitches,
-           py::arg("threads") = 0,
+            py::gil_scoped_release release;
+            return t.simulateBatch(P.data(), n, cols, s, threads);
+        }, py::arg("parameters"), py::arg("settings") = Settings(), py::arg("threads") = 0,
            "Summaries of many parameter sets on `threads` threads (0 = all cores), GIL released; "
            "a failed set is reported in status/errors and does not stop the batch");
 }

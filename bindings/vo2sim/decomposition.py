@@ -180,10 +180,7 @@ def _full_parameters(task, parameters) -> np.ndarray:
     if p.shape == (3 * n,):
         return p
     if p.shape == (3 * len(QUADRICEPS),):
-        full = np.zeros(3 * n)
-        for f, j in enumerate(task._core.quadriceps_indices):
-            full[3 * j:3 * j + 3] = p[3 * f:3 * f + 3]
-        return full
+        return task.pulse_layout(quadriceps_only=True).expand(p)
     raise _core.InvalidParameterError(f"decomposition: invalid parameters shape = {p.shape}: expected "
                                       f"({3 * n},) or ({3 * len(QUADRICEPS)},)")
 
@@ -221,7 +218,7 @@ def _replay(muscle, excitation, time_s: np.ndarray, length_m: np.ndarray, tolera
     dt = float(time_s[1] - time_s[0])
     settings = _core.IntegratorSettings(relative_tolerance=tolerance, absolute_tolerance=tolerance)
     tr = exp.simulate(float(time_s[-1]), dt, settings)
-    if tr["time_s"].shape != time_s.shape or np.max(np.abs(tr["time_s"] - time_s)) > 1e-9:
+    if tr.time_s.shape != time_s.shape or np.max(np.abs(tr.time_s - time_s)) > 1e-9:
         raise _core.InvalidParameterError("decomposition: the replay's samples do not fall on the task's")
     return tr
 
@@ -307,11 +304,11 @@ def _muscle(task, i: int, code: str, m, pulse, kin, t, q, w, omega, tolerance):
     tendon_norm = (length[w] - series["fascicle_length_norm"] * L0) / L0T
     strain = np.asarray(mu.fiber_types.tissue.calc_tendon_strain_energy(tendon_norm)) * mu.F0_N * L0T  # J
     kinetic = 0.5 * _FASCICLE_MASS_FRACTION * mu.mass_kg * v ** 2
-    rate = tr["metabolic_rate_W"][w]
-    e = tr["metabolic_energy_J"]
+    rate = tr.metabolic_rate_W[w]
+    e = tr.metabolic_energy_J
     # Shares of the cycle: each sample but the last stands for the interval after it.
     shares = slice(0, tw.size - 1)
-    per_type = [TermRates(*(_integral(tw, tr[f"{term}_rate_{kind}_W"][w]) / T
+    per_type = [TermRates(*(_integral(tw, getattr(tr, f"{term}_rate_{kind}_W")[w]) / T
                             for term in ("activation", "cross_bridge", "recovery")))
                 for kind in ("slow", "fast")]
     active_pos, active_neg = _positive_negative(tw, active_power)

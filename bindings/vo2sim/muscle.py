@@ -16,7 +16,6 @@ Example::
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from typing import Any, Dict, Optional, Union
@@ -53,62 +52,38 @@ def _load_fiber_types(spec: FiberTypesSpec) -> "_core.FiberTypeDatabase":
     return _core.FiberTypeDatabase.load(os.fspath(spec))
 
 
-@dataclasses.dataclass(frozen=True)
 class MuscleTrajectory:
-    """Results of one virtual experiment, sampled at ``time_s``.
+    """Results of one virtual experiment, sampled at ``time_s``: the C++ result's fields (NumPy
+    arrays, each named and documented once in the binding: ``help(vo2sim._core.MuscleTrajectory)``)
+    with the experiment's ``protocol`` and the ``muscle``'s derived parameters.
 
     Forces in N, rates in W, energies in J (time integrals from t = 0, integrated with the
     state, so they do not depend on the sampling). Lengths in L0 (fascicle) or L0T (tendon)
     units where the name ends in ``_norm``; fascicle velocity in L0/s, negative = shortening.
-    ``protocol`` describes the experiment; ``muscle`` the muscle's derived parameters.
     """
 
-    time_s: np.ndarray
-    excitation: np.ndarray
-    effective_excitation: np.ndarray
-    musculotendon_length_m: np.ndarray
-    musculotendon_speed_m_per_s: np.ndarray
-    tendon_force_N: np.ndarray
-    fiber_force_N: np.ndarray
-    active_force_N: np.ndarray
-    fascicle_length_norm: np.ndarray
-    fascicle_velocity_L0_per_s: np.ndarray
-    tendon_length_norm: np.ndarray
-    activation_slow: np.ndarray
-    activation_fast: np.ndarray
-    recruited_fraction_slow: np.ndarray
-    recruited_fraction_fast: np.ndarray
-    activation_rate_slow_W: np.ndarray
-    activation_rate_fast_W: np.ndarray
-    cross_bridge_rate_slow_W: np.ndarray
-    cross_bridge_rate_fast_W: np.ndarray
-    recovery_rate_slow_W: np.ndarray
-    recovery_rate_fast_W: np.ndarray
-    activation_rate_W: np.ndarray
-    cross_bridge_rate_W: np.ndarray
-    recovery_rate_W: np.ndarray
-    basal_rate_W: np.ndarray
-    metabolic_rate_W: np.ndarray
-    mechanical_power_W: np.ndarray
-    heat_rate_W: np.ndarray
-    metabolic_energy_J: np.ndarray
-    activation_energy_J: np.ndarray
-    cross_bridge_energy_J: np.ndarray
-    recovery_energy_J: np.ndarray
-    basal_energy_J: np.ndarray
-    initial_energy_slow_J: np.ndarray
-    initial_energy_fast_J: np.ndarray
-    mechanical_work_J: np.ndarray
-    positive_work_J: np.ndarray
-    heat_J: np.ndarray
-    final_state: np.ndarray
-    solver_stats: Dict[str, int]
-    protocol: Dict[str, Any]
-    muscle: Dict[str, Any]
+    __slots__ = ("_data", "protocol", "muscle")
 
-    @classmethod
-    def _from_core(cls, d: dict, protocol: dict, muscle: dict) -> "MuscleTrajectory":
-        return cls(protocol=protocol, muscle=muscle, **d)
+    def __init__(self, data: "_core.MuscleTrajectory", protocol: Dict[str, Any], muscle: Dict[str, Any]):
+        self._data, self.protocol, self.muscle = data, protocol, muscle
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):  # never the C++ result's (and no recursion before __init__ ran)
+            raise AttributeError(name)
+        return getattr(self._data, name)
+
+    def __dir__(self):
+        return sorted(set(object.__dir__(self)) | {n for n in dir(self._data) if not n.startswith("_")})
+
+    def series(self) -> Dict[str, np.ndarray]:
+        """Every time series, {name: array}, in the C++ result's order (final_state is no series)."""
+        names = [k for k, v in vars(_core.MuscleTrajectory).items() if isinstance(v, property)]
+        n = len(self._data.time_s)
+        return {k: a for k in names for a in (getattr(self._data, k),)
+                if isinstance(a, np.ndarray) and a.shape == (n,) and k != "final_state"}
+
+    def __repr__(self) -> str:
+        return f"MuscleTrajectory({self.protocol.get('experiment')}, {len(self._data.time_s)} samples)"
 
     @property
     def force_N(self) -> np.ndarray:
@@ -264,9 +239,8 @@ class Muscle:
         settings = _core.IntegratorSettings(relative_tolerance=relative_tolerance,
                                             absolute_tolerance=absolute_tolerance,
                                             linear_solver=linear_solver)
-        d = exp.simulate(float(duration_s), float(output_interval_s), settings)
-        return MuscleTrajectory._from_core(d, dict(protocol or {"experiment": "custom"}),
-                                           self.info())
+        return MuscleTrajectory(exp.simulate(float(duration_s), float(output_interval_s), settings),
+                                dict(protocol or {"experiment": "custom"}), self.info())
 
     def isometric(self, excitation: float = 1.0, fascicle_length_norm: float = 1.0,
                   duration_s: float = 1.5, output_interval_s: float = 1e-3,

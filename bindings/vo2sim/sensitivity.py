@@ -149,7 +149,7 @@ def _max_isometric(core, lmt: float) -> Tuple[float, float]:
         # 11 % (RF at 170 deg: 10.18 W against 9.19 W settled).
         d = _core.MuscleExperiment(core, _core.Excitation.constant(1.0), _core.LengthTrajectory.constant(lmt)).simulate(
             4.0, 0.5, _core.IntegratorSettings(relative_tolerance=1e-8, absolute_tolerance=1e-10))
-        return float(d["tendon_force_N"][-1]), float(d["metabolic_rate_W"][-1])
+        return float(d.tendon_force_N[-1]), float(d.metabolic_rate_W[-1])
     k = next((i for i in range(len(grid) - 1) if ok[i] and ok[i + 1] and vals[i] <= 0 <= vals[i + 1]), None)
     if k is None:
         raise _core.InvalidParameterError(
@@ -157,7 +157,7 @@ def _max_isometric(core, lmt: float) -> Tuple[float, float]:
             f"excitation within the valid fascicle lengths")
     L = brentq(f, grid[k], grid[k + 1], xtol=1e-10)
     o = core.calc_outputs(1.0, lmt, core.calc_steady_isometric_state(1.0, L))
-    return o["tendon_force_N"], o["metabolic_rate_W"]
+    return o.tendon_force_N, o.metabolic_rate_W
 
 
 def _curves(model_json: str, code: str, config: Dict[str, float], angle_step_deg: float,

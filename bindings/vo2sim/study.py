@@ -28,8 +28,9 @@ __all__ = ["STUDY_LOADS_W", "ERROR_LIMIT_DEG2S", "INFEASIBLE_OFFSET", "constrain
 
 #: The study's ergometer loads (W).
 STUDY_LOADS_W = (0.0, 11.0, 23.5, 35.5, 47.0)
-#: The study's acceptable-kinematics limit: movement error per cycle (deg^2 s).
-ERROR_LIMIT_DEG2S = 5.0
+#: The study's acceptable-kinematics limit: movement error per cycle (deg^2 s); the C++ core's
+#: (KneeExtensionTask::AcceptableMovementError_deg2s, which TaskResult.acceptable applies).
+ERROR_LIMIT_DEG2S = _core.KneeExtensionTask.acceptable_movement_error_deg2s
 #: The constrained cost of a set that is not acceptable is this plus its movement error, above
 #: any metabolic rate a leg can have (W).
 INFEASIBLE_OFFSET = 1e6

@@ -18,171 +18,91 @@ Example::
 """
 from __future__ import annotations
 
-import dataclasses
 import os
-from typing import Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Callable, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _core
 from .checks import is_integer
-from .study import ERROR_LIMIT_DEG2S
 
-__all__ = ["KneeTask", "TaskResult", "MuscleTaskResult", "BatchResult", "QUADRICEPS", "DEFAULT_SETTINGS"]
+__all__ = ["KneeTask", "TaskResult", "MuscleTaskResult", "BatchResult", "KneeTaskSettings", "PulseParameterLayout",
+           "QUADRICEPS", "DEFAULT_SETTINGS", "SETTING_NAMES", "make_settings", "summary"]
+
+#: The results and settings are the C++ types (vo2sim/KneeExtensionTask.h), each field bound once
+#: with its docstring (help(vo2sim.TaskResult)).
+TaskResult = _core.TaskResult
+MuscleTaskResult = _core.MuscleTaskResult
+BatchResult = _core.BatchResult
+KneeTaskSettings = _core.KneeTaskSettings
+PulseParameterLayout = _core.PulseParameterLayout
 
 #: The four quadriceps, free in the study's 12-parameter check on the global optimum.
-QUADRICEPS = ("VL", "VI", "VM", "RF")
+QUADRICEPS: Tuple[str, ...] = tuple(_core.KneeExtensionTask.quadriceps_codes)
 
 PulseSpec = Union[Tuple[float, float, float], Mapping[str, float]]
 ExcitationSpec = Union["_core.Excitation", Callable[[float], float]]
 
-
-@dataclasses.dataclass(frozen=True)
-class MuscleTaskResult:
-    """One muscle: means over the averaging cycle and time series."""
-    metabolic_rate_W: float
-    activation_W: float
-    cross_bridge_W: float
-    recovery_W: float
-    basal_W: float
-    musculotendon_work_J: float         #: work done on the leg over the averaging cycle
-    active_work_J: float                #: work of the active contractile element
-    established_metabolic_rate_W: float  #: the task's established energetics model (NaN if none)
-    excitation: np.ndarray              #: time series, 0..1
-    tendon_force_N: np.ndarray
-    fascicle_length_norm: np.ndarray    #: L / L0
-    activation: np.ndarray              #: active state sum_i Fpcsa_i R_i Af_i, 0..1
-    fascicle_velocity_L0_per_s: np.ndarray  #: negative shortening
-    fiber_force_N: np.ndarray           #: F_CE
-    active_force_N: np.ndarray          #: the active element's part of F_CE
-    force_length_multiplier: np.ndarray #: PCSA-weighted FL(L)
+#: The settings' names, in the order the C++ type binds them (KneeTaskSettings).
+SETTING_NAMES: Tuple[str, ...] = tuple(k for k, v in vars(KneeTaskSettings).items() if isinstance(v, property))
+#: The engine's settings and their defaults (from the C++ core; docs/knee_task.md): every setting
+#: but the sampling interval, which is an argument of KneeTask.simulate (simulate_batch keeps no
+#: time series). Recorded with every prediction, so that a resume refuses other numerics.
+DEFAULT_SETTINGS = {k: getattr(KneeTaskSettings(), k) for k in SETTING_NAMES if k != "output_interval_s"}
 
 
-@dataclasses.dataclass(frozen=True)
-class TaskResult:
-    """One simulation of the task. Angles follow the study (deg, 180 = straight)."""
-    time_s: np.ndarray
-    knee_angle_deg: np.ndarray
-    knee_speed_deg_s: np.ndarray
-    target_angle_deg: np.ndarray
-    movement_error_deg2s_per_cycle: np.ndarray   #: integral of (theta - theta_d)^2 per cycle
-    total_movement_error_deg2s: float            #: over the whole bout (the study's cost term)
-    averaging_cycle: int
-    metabolic_rate_W: float                      #: mean over the averaging cycle, all muscles
-    established_metabolic_rate_W: float          #: the same, the task's established model (NaN if none)
-    activation_W: float
-    cross_bridge_W: float
-    recovery_W: float
-    basal_W: float
-    cycle_metabolic_rate_W: np.ndarray           #: mean metabolic rate of every cycle
-    musculotendon_work_J: float                  #: all muscles, averaging cycle
-    ergometer_load_W: float                      #: P of the ergometer law
-    ergometer_mean_power_W: float                #: absorbed on the simulated motion, averaging cycle
-    cycle_musculotendon_work_J: np.ndarray
-    cycle_mechanical_energy_change_J: np.ndarray
-    cycle_ergometer_work_J: np.ndarray
-    per_muscle: Dict[str, MuscleTaskResult]
-    integrator_statistics: Dict[str, int]
+def make_settings(**settings) -> KneeTaskSettings:
+    """A KneeTaskSettings from keyword values (the rest their defaults), checked: TypeError for
+    an unknown name; InvalidParameterError naming the setting of a value of the wrong kind or
+    out of its range."""
+    unknown = set(settings) - set(SETTING_NAMES)
+    if unknown:
+        raise TypeError(f"unknown setting(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(DEFAULT_SETTINGS))}")
+    s = KneeTaskSettings()
+    for k, v in settings.items():
+        setattr(s, k, v)
+    s.validate()
+    return s
 
-    @property
-    def acceptable(self) -> bool:
-        """The study's criterion on the averaging cycle: movement error <= 5 deg^2 s."""
-        return bool(self.movement_error_deg2s_per_cycle[self.averaging_cycle] <= ERROR_LIMIT_DEG2S)
 
-    def summary(self, include_series: bool = True) -> dict:
-        """JSON-ready summary (the keys of ``vo2sim simulate --json``, docs/cli.md)."""
-        d = {
-            "movement_error_deg2s_per_cycle": self.movement_error_deg2s_per_cycle,
-            "total_movement_error_deg2s": self.total_movement_error_deg2s,
-            "averaging_cycle": self.averaging_cycle,
-            "acceptable_kinematics": self.acceptable,
-            "metabolic_rate_W": self.metabolic_rate_W,
-            "activation_W": self.activation_W,
-            "cross_bridge_W": self.cross_bridge_W,
-            "recovery_W": self.recovery_W,
-            "basal_W": self.basal_W,
-            "cycle_metabolic_rate_W": self.cycle_metabolic_rate_W,
-            "musculotendon_work_J": self.musculotendon_work_J,
-            "ergometer_load_W": self.ergometer_load_W,
-            "ergometer_mean_power_W": self.ergometer_mean_power_W,
-            "energy_balance_J": {
-                "musculotendon_work": self.cycle_musculotendon_work_J,
-                "mechanical_energy_change": self.cycle_mechanical_energy_change_J,
-                "ergometer_work": self.cycle_ergometer_work_J,
-            },
-            "integrator_statistics": self.integrator_statistics,
-        }
-        per = {}
-        for code, m in self.per_muscle.items():
-            e = {"metabolic_rate_W": m.metabolic_rate_W, "activation_W": m.activation_W,
-                 "cross_bridge_W": m.cross_bridge_W, "recovery_W": m.recovery_W,
-                 "musculotendon_work_J": m.musculotendon_work_J, "active_work_J": m.active_work_J}
-            if include_series:
-                e.update(excitation=m.excitation, tendon_force_N=m.tendon_force_N,
-                         fascicle_length_norm=m.fascicle_length_norm)
-            per[code] = e
-        d["per_muscle"] = per
+def summary(result: TaskResult, include_series: bool = True) -> dict:
+    """A TaskResult as the JSON of ``vo2sim simulate --json`` (its keys, docs/cli.md)."""
+    r = result
+    d = {
+        "movement_error_deg2s_per_cycle": r.movement_error_deg2s_per_cycle,
+        "total_movement_error_deg2s": r.total_movement_error_deg2s,
+        "averaging_cycle": r.averaging_cycle,
+        "acceptable_kinematics": r.acceptable,
+        "metabolic_rate_W": r.metabolic_rate_W,
+        "activation_W": r.activation_W,
+        "cross_bridge_W": r.cross_bridge_W,
+        "recovery_W": r.recovery_W,
+        "basal_W": r.basal_W,
+        "cycle_metabolic_rate_W": r.cycle_metabolic_rate_W,
+        "musculotendon_work_J": r.musculotendon_work_J,
+        "ergometer_load_W": r.ergometer_load_W,
+        "ergometer_mean_power_W": r.ergometer_mean_power_W,
+        "energy_balance_J": {
+            "musculotendon_work": r.cycle_musculotendon_work_J,
+            "mechanical_energy_change": r.cycle_mechanical_energy_change_J,
+            "ergometer_work": r.cycle_ergometer_work_J,
+        },
+        "integrator_statistics": r.integrator_statistics,
+    }
+    per = {}
+    for code, m in r.per_muscle.items():
+        e = {"metabolic_rate_W": m.metabolic_rate_W, "activation_W": m.activation_W,
+             "cross_bridge_W": m.cross_bridge_W, "recovery_W": m.recovery_W,
+             "musculotendon_work_J": m.musculotendon_work_J, "active_work_J": m.active_work_J}
         if include_series:
-            d.update(time_s=self.time_s, knee_angle_deg=self.knee_angle_deg,
-                     knee_speed_deg_s=self.knee_speed_deg_s, target_angle_deg=self.target_angle_deg)
-        return d
-
-
-@dataclasses.dataclass(frozen=True)
-class BatchResult:
-    """Summaries of many simulations; row i belongs to parameter set i. Failed sets have
-    ``status`` 1, NaN values and their error message in ``errors``."""
-    movement_error_deg2s_per_cycle: np.ndarray   #: sets x cycles
-    total_movement_error_deg2s: np.ndarray
-    metabolic_rate_W: np.ndarray
-    ergometer_mean_power_W: np.ndarray
-    activation_W: np.ndarray
-    cross_bridge_W: np.ndarray
-    recovery_W: np.ndarray
-    basal_W: np.ndarray                          #: 0 unless the task includes basal metabolism
-    musculotendon_work_J: np.ndarray             #: all muscles' work on the leg, averaging cycle
-    muscle_metabolic_rate_W: np.ndarray          #: sets x muscles
-    muscle_activation_W: np.ndarray              #: sets x muscles, per term as MuscleTaskResult
-    muscle_cross_bridge_W: np.ndarray            #: sets x muscles
-    muscle_recovery_W: np.ndarray                #: sets x muscles
-    established_metabolic_rate_W: np.ndarray     #: the task's established model (NaN if none)
-    muscle_established_metabolic_rate_W: np.ndarray  #: sets x muscles
-    status: np.ndarray
-    errors: List[str]
-    muscle_codes: Tuple[str, ...]
-
-    @property
-    def ok(self) -> np.ndarray:
-        return self.status == 0
-
-
-#: The settings and their defaults (from the C++ core): load_W, num_cycles, averaging_cycle (-1 =
-#: the last), integrator (cvode | cpodes | rkmerson), relative_tolerance and absolute_tolerance
-#: (CVODE), accuracy (Simbody's integrators), max_step_s, max_steps_per_segment,
-#: fascicle_velocity_tolerance_factor (CVODE's relative tolerance on fascicle velocities),
-#: restart_step_s (CVODE's first step after a stop), right_hand_side (compiled | simbody),
-#: effective_excitation (exact | integrated) and locate_rise_fall_switches (docs/knee_task.md).
-DEFAULT_SETTINGS = dict(_core.knee_task_default_settings())
-
-
-def _settings(load_W, num_cycles, averaging_cycle, integrator, relative_tolerance, absolute_tolerance,
-              accuracy, max_step_s, max_steps_per_segment, fascicle_velocity_tolerance_factor, restart_step_s,
-              right_hand_side, effective_excitation, locate_rise_fall_switches) -> dict:
-    for name, v in (("num_cycles", num_cycles), ("averaging_cycle", averaging_cycle),
-                    ("max_steps_per_segment", max_steps_per_segment)):
-        if not is_integer(v):  # True would pass for 1 and 2.7 be truncated
-            raise _core.InvalidParameterError(f"knee task settings: invalid {name} = {v!r}: must be an integer")
-    return dict(load_W=float(load_W), num_cycles=int(num_cycles), averaging_cycle=int(averaging_cycle),
-                integrator=str(integrator), relative_tolerance=float(relative_tolerance),
-                absolute_tolerance=float(absolute_tolerance), accuracy=float(accuracy),
-                max_step_s=float(max_step_s), max_steps_per_segment=int(max_steps_per_segment),
-                fascicle_velocity_tolerance_factor=float(fascicle_velocity_tolerance_factor),
-                restart_step_s=float(restart_step_s), right_hand_side=str(right_hand_side),
-                effective_excitation=str(effective_excitation),
-                locate_rise_fall_switches=bool(locate_rise_fall_switches))
-
-
-_DEFAULTS = DEFAULT_SETTINGS
+            e.update(excitation=m.excitation, tendon_force_N=m.tendon_force_N,
+                     fascicle_length_norm=m.fascicle_length_norm)
+        per[code] = e
+    d["per_muscle"] = per
+    if include_series:
+        d.update(time_s=r.time_s, knee_angle_deg=r.knee_angle_deg,
+                 knee_speed_deg_s=r.knee_speed_deg_s, target_angle_deg=r.target_angle_deg)
+    return d
 
 
 def _real_array(parameters, where: str) -> np.ndarray:
@@ -262,7 +182,9 @@ class KneeTask:
         """Simulate one parameter set (39 or 12 values), or general excitations given as
         {code: Excitation or callable u(t)} (unnamed muscles unexcited; callables are the slow
         path). Settings: see DEFAULT_SETTINGS."""
-        s = _settings(**{**_DEFAULTS, **self._check(settings)})
+        if "output_interval_s" in settings:
+            raise TypeError("output_interval_s is an argument of simulate, not a setting")
+        s = make_settings(output_interval_s=output_interval_s, **settings)
         if (parameters is None) == (excitations is None):
             raise _core.InvalidParameterError(
                 "knee task: invalid input = parameters and excitations: give exactly one of them")
@@ -280,28 +202,23 @@ class KneeTask:
                             f"knee task: invalid excitation of {code} = {e!r}: expected an Excitation or a callable")
                     e = _core.Excitation.function(e)
                 ex.append(e)
-            d = self._core.simulate(ex, output_interval_s=output_interval_s, **s)
-        else:
-            d = self._core.simulate(_real_array(parameters, "knee task"), output_interval_s=output_interval_s, **s)
-        per = {code: MuscleTaskResult(**m) for code, m in d.pop("per_muscle").items()}
-        return TaskResult(per_muscle=per, **d)
+            return self._core.simulate(ex, s)
+        return self._core.simulate(_real_array(parameters, "knee task"), s)
 
     def simulate_batch(self, parameters: np.ndarray, *, threads: Optional[int] = None, **settings) -> BatchResult:
         """Summaries of an (N x 39) or (N x 12) array of parameter sets on ``threads`` threads
         (default: all cores). Bitwise the same results whatever the thread count."""
-        s = _settings(**{**_DEFAULTS, **self._check(settings)})
+        if "output_interval_s" in settings:
+            raise TypeError("output_interval_s: simulate_batch keeps no time series")
+        s = make_settings(**settings)
         P = _real_array(parameters, "knee task batch")
         if P.ndim != 2:
             raise _core.InvalidParameterError(
                 f"knee task batch: invalid parameters shape = {P.shape}: expected (sets, 39) or (sets, 12)")
         if threads is not None and not (is_integer(threads) and threads >= 1):
             raise _core.InvalidParameterError(f"knee task batch: invalid threads = {threads!r}: must be an integer >= 1")
-        d = self._core.simulate_batch(P, threads=0 if threads is None else int(threads), **s)
-        return BatchResult(muscle_codes=self.muscle_codes, **d)
+        return self._core.simulate_batch(P, s, threads=0 if threads is None else int(threads))
 
-    @staticmethod
-    def _check(settings: dict) -> dict:
-        unknown = set(settings) - set(_DEFAULTS)
-        if unknown:
-            raise TypeError(f"unknown setting(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(_DEFAULTS))}")
-        return settings
+    def pulse_layout(self, quadriceps_only: bool = False) -> PulseParameterLayout:
+        """Where each parameter lives and its range: all muscles (39), or the quadriceps (12)."""
+        return self._core.pulse_layout(bool(quadriceps_only))

@@ -17,7 +17,8 @@ set(VO2SIM_CPP_TESTS
   test_knee_task
   test_knee_joint_dynamics
   test_effective_excitation
-  test_energetics_models)
+  test_energetics_models
+  test_pulse_layout)
 foreach(t IN LISTS VO2SIM_CPP_TESTS)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE vo2sim::vo2sim GTest::gtest GTest::gtest_main)

@@ -33,7 +33,7 @@ def tetanic(core, V=0.0, firing=40.0):
             y[k] = firing
     y[1] = V * core.L0_m
     o = core.calc_outputs(1.0, core.L0_m + core.tendon_length_at_F0_m, y)
-    return {k: o[k] / core.mass_kg for k in ("activation_rate_W", "cross_bridge_rate_W", "recovery_rate_W",
+    return {k: getattr(o, k) / core.mass_kg for k in ("activation_rate_W", "cross_bridge_rate_W", "recovery_rate_W",
                                              "metabolic_rate_W", "mechanical_power_W")}
 
 

@@ -56,7 +56,7 @@ def test_acceptable_is_the_studys_limit_on_the_last_cycles_movement_error(task, 
     np.testing.assert_allclose(r.movement_error_deg2s_per_cycle, per_cycle, rtol=2e-3)
     assert bool(per_cycle[-1] <= 5.0) is acceptable  # the case is what it is meant to be, by the limit
     assert r.acceptable is acceptable
-    assert r.summary(include_series=False)["acceptable_kinematics"] is acceptable
+    assert vo2sim.task.summary(r, include_series=False)["acceptable_kinematics"] is acceptable
 
 
 def test_the_published_defaults_are_what_a_bare_simulation_runs_with(task):

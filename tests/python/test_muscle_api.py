@@ -1,5 +1,4 @@
-"""The Python API of the energetic muscle: NumPy arrays, dataclasses, clear errors."""
-import dataclasses
+"""The Python API of the energetic muscle: NumPy arrays, the C++ results bound once, clear errors."""
 import math
 
 import numpy as np
@@ -20,9 +19,13 @@ def test_vastus_lateralis_from_table_derives_mass_tendon_and_lmax():
     assert info["num_states"] == 9
 
 
-def test_isometric_returns_numpy_dataclass_and_summary():
+def test_isometric_returns_numpy_arrays_and_summary():
     run = vo2sim.Muscle.from_table("VL").isometric(excitation=1.0, duration_s=1.5)
-    assert dataclasses.is_dataclass(run)
+    assert isinstance(run, vo2sim.MuscleTrajectory)
+    # Every time series of the C++ result, at the samples; the final state is no series.
+    series = run.series()
+    assert {"time_s", "tendon_force_N", "activation_slow", "initial_energy_fast_J"} <= set(series)
+    assert "final_state" not in series and all(a.shape == run.time_s.shape for a in series.values())
     assert isinstance(run.time_s, np.ndarray) and run.time_s.shape == run.tendon_force_N.shape
     assert run.time_s[0] == 0 and run.time_s[-1] == pytest.approx(1.5)
     s = run.summary()

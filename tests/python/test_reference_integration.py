@@ -13,7 +13,7 @@ import vo2sim
 def rk4_force(core, u, lmt, t_out, h):
     y = core.calc_resting_state(lmt)
     f = lambda yy: core.calc_derivatives(u, lmt, yy)  # noqa: E731
-    forces = [core.calc_outputs(u, lmt, y)["tendon_force_N"]]
+    forces = [core.calc_outputs(u, lmt, y).tendon_force_N]
     t = 0.0
     for t_next in t_out[1:]:
         n = int(round((t_next - t) / h))
@@ -25,7 +25,7 @@ def rk4_force(core, u, lmt, t_out, h):
             k4 = f(y + dt * k3)
             y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         t = t_next
-        forces.append(core.calc_outputs(u, lmt, y)["tendon_force_N"])
+        forces.append(core.calc_outputs(u, lmt, y).tendon_force_N)
     return np.array(forces)
 
 

@@ -195,8 +195,8 @@ def test_the_economy_curves_are_what_an_isometric_experiment_settles_to(code):
         r = float(leg.kinematics.calc_moment_arms(code, q)[0])
         d = _core.MuscleExperiment(core, _core.Excitation.constant(1.0),
                                    _core.LengthTrajectory.constant(lmt)).simulate(4.0, 0.01, tight)
-        assert moment == pytest.approx(d["tendon_force_N"][-1] * r, rel=1e-4, abs=1e-3), angle
-        assert rate == pytest.approx(d["metabolic_rate_W"][-1], rel=1e-4), angle
+        assert moment == pytest.approx(d.tendon_force_N[-1] * r, rel=1e-4, abs=1e-3), angle
+        assert rate == pytest.approx(d.metabolic_rate_W[-1], rel=1e-4), angle
         assert rate > 1.0
     # RF's tendon goes (nearly) slack at 130 and 170 deg (0.18 N m, then none): the branch where
     # the steady solver has no root, settled by the experiment instead.
@@ -267,7 +267,7 @@ def test_the_least_economical_leg_lacks_the_moment_the_target_motion_needs_near_
         r = float(leg.kinematics.calc_moment_arms(code, q)[0])
         d = _core.MuscleExperiment(_core.Tsianos2012Muscle(model.muscle_parameters(code)), _core.Excitation.constant(1.0),
                                    _core.LengthTrajectory.constant(lmt)).simulate(4.0, 0.01, tight)
-        capacity += d["tendon_force_N"][-1] * r
+        capacity += d.tendon_force_N[-1] * r
     inv = leg.inverse_dynamics(11.0)
     k = next(i for i in range(len(inv.time_s)) if inv.knee_speed_deg_s[i] > 0 and inv.knee_angle_deg[i] == angle)
     assert inv.moment_Nm[k] > capacity

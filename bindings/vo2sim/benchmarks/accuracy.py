@@ -71,9 +71,9 @@ class AccuracySets:
 
 
 def _bounds(task) -> Tuple[np.ndarray, np.ndarray]:
-    T = task.period_s
-    n = len(task.muscle_codes)
-    return (np.tile([0.0, -0.5 * T + 1e-9 * T, 0.0], n), np.tile([1.0, 0.5 * T, T], n))
+    """The optimizers' box of all muscles' parameters (PulseParameterLayout)."""
+    layout = task.pulse_layout()
+    return layout.search_lower_bounds, layout.upper_bounds
 
 
 def _winners() -> List[Tuple[str, float, np.ndarray]]:

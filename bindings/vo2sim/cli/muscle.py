@@ -110,9 +110,7 @@ def _add_output_options(p: argparse.ArgumentParser, experiment: str) -> None:
 
 def _write_trajectory(path: str, tr: MuscleTrajectory) -> None:
     import io
-    import dataclasses
-    arrays = {f.name: getattr(tr, f.name) for f in dataclasses.fields(tr)
-              if isinstance(getattr(tr, f.name), np.ndarray) and f.name != "final_state"}
+    arrays = tr.series()
     if path.endswith(".npz"):
         buf = io.BytesIO()
         np.savez_compressed(buf, **arrays)

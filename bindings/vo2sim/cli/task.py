@@ -58,13 +58,14 @@ def _task(a):
 
 
 def cmd_simulate(a):
+    from ..task import summary as task_summary
     task = _task(a)
     if a.zero:
         p = np.zeros(task.num_parameters)
     else:
         p = task.load_parameters(a.params)
     r = task.simulate(p, output_interval_s=a.output_interval_s, **_settings(a))
-    summary = r.summary(include_series=not a.no_series)
+    summary = task_summary(r, include_series=not a.no_series)
     if a.out:
         write_atomically(a.out, (dumps(summary) + "\n").encode())
     if a.json:

@@ -97,8 +97,8 @@ def draw_isometric_vs_excitation(out_dir: str, table_path: str) -> str:
         for u in U:
             y = c.calc_steady_isometric_state(u, 1.0)
             o = c.calc_outputs(u, c.L0_m + c.tendon_length_at_F0_m, y)
-            init.append((o["activation_rate_W"] + o["cross_bridge_rate_W"]) / c.mass_kg)
-            total.append(o["metabolic_rate_W"] / c.mass_kg)
+            init.append((o.activation_rate_W + o.cross_bridge_rate_W) / c.mass_kg)
+            total.append(o.metabolic_rate_W / c.mass_kg)
         ax.plot(U, init, "k", ls=ls, lw=2, label=f"{label}: initial")
         ax.plot(U, total, color="0.5", ls=ls, label=f"{label}: total")
     dH = float(t["pcr_enthalpy"]["value"])

@@ -91,11 +91,11 @@ def _fiber_type_rates(slow_fraction: float, V: np.ndarray, energetics=None):
         y = y0.copy()
         y[1] = v * c.L0_m
         o = c.calc_outputs(1.0, c.L0_m + c.tendon_length_at_F0_m, y)
-        out["activation"].append(o["activation_rate_W"])
-        out["cross_bridge"].append(o["cross_bridge_rate_W"])
-        out["recovery"].append(o["recovery_rate_W"])
-        out["total"].append(o["metabolic_rate_W"])
-        out["power"].append(o["mechanical_power_W"])
+        out["activation"].append(o.activation_rate_W)
+        out["cross_bridge"].append(o.cross_bridge_rate_W)
+        out["recovery"].append(o.recovery_rate_W)
+        out["total"].append(o.metabolic_rate_W)
+        out["power"].append(o.mechanical_power_W)
     return {k: np.array(v) / c.mass_kg for k, v in out.items()}
 
 

@@ -35,7 +35,7 @@ def choose_start(task, evaluate, s: PredictSettings, load: float,
         full.append(interpolate_parameters(pa, pb, (load - a) / (b - a), task.period_s))
     # Within the optimizer's bounds, so that the start scored here is the one it evaluates (an
     # interpolated phase can come out at -T/2, which the bounds exclude).
-    X = _trial_bounds(task, s).clip(np.array([_free_parameters(x, quad, s.quadriceps_only) for x in full]))
+    X = _trial_bounds(task, s).clip(np.array([_free_parameters(task, x, s.quadriceps_only) for x in full]))
     cost, extras = _Objective(evaluate, s, load, quad)(X)
     i = int(np.argmin(cost))
     err = extras["movement_error_deg2s"]
@@ -71,7 +71,7 @@ def continuation_order(task, evaluate, s: PredictSettings) -> Tuple[List[int], d
     neighbours' winners (choose_start). Ties go to the lower load (then the earlier listed)."""
     loads = list(s.loads_W)
     quad = _quadriceps_indices(task)
-    x = _free_parameters(task.typical_parameters(), quad, s.quadriceps_only)
+    x = _free_parameters(task, task.typical_parameters(), s.quadriceps_only)
     cost = [float(_Objective(evaluate, s, L, quad)(x[None, :])[0][0]) for L in loads]
     key = lambda i: (loads[i], i)  # noqa: E731
     first = min(range(len(loads)), key=lambda i: (cost[i], key(i)))

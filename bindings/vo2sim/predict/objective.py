@@ -72,14 +72,11 @@ def _describe_cost(cost: float, s: PredictSettings) -> str:
     return f"{cost:.1f} W (acceptable)"
 
 
-def _bounds(n_muscles: int, T: float) -> Bounds:
-    eps = 1e-9 * T  # the phase's lower end -T/2 is excluded
-    return Bounds.of(np.tile([0.0, -0.5 * T + eps, 0.0], n_muscles), np.tile([1.0, 0.5 * T, T], n_muscles))
-
-
 def _trial_bounds(task, s: PredictSettings) -> Bounds:
-    """The bounds of a trial's free parameters (the four quadriceps', or all muscles')."""
-    return _bounds(len(QUADRICEPS) if s.quadriceps_only else len(task.muscle_codes), task.period_s)
+    """The optimizers' closed box of a trial's free parameters (the four quadriceps', or all
+    muscles'): the pulse layout's (PulseParameterLayout.search_lower_bounds, upper_bounds)."""
+    layout = task.pulse_layout(s.quadriceps_only)
+    return Bounds.of(layout.search_lower_bounds, layout.upper_bounds)
 
 
 def _quadriceps_indices(task) -> List[int]:
@@ -90,20 +87,17 @@ def _quadriceps_indices(task) -> List[int]:
         raise _core.InvalidParameterError(
             f"predict: invalid knee model = {task.model.name!r}: it lacks the quadriceps {' '.join(missing)} "
             f"(muscles: {' '.join(task.muscle_codes)}); the knee-extensor VO2 is the quadriceps' metabolic rate")
-    return [task.muscle_codes.index(c) for c in QUADRICEPS]
+    return list(task.pulse_layout(True).muscle_indices)
 
 
-def _free_parameters(x: np.ndarray, quad: List[int], quadriceps_only: bool) -> np.ndarray:
-    return np.concatenate([x[3 * j:3 * j + 3] for j in quad]) if quadriceps_only else x
+def _free_parameters(task, x: np.ndarray, quadriceps_only: bool) -> np.ndarray:
+    """A trial's free parameters of a full set (the quadriceps' 12, or all 39)."""
+    return task.pulse_layout(True).select(x) if quadriceps_only else np.asarray(x, dtype=float)
 
 
 def _full_parameters(task, x: np.ndarray, quadriceps_only: bool) -> np.ndarray:
-    if not quadriceps_only:
-        return np.asarray(x, dtype=float)
-    p = np.zeros(3 * len(task.muscle_codes))
-    for f, j in enumerate(_quadriceps_indices(task)):
-        p[3 * j:3 * j + 3] = x[3 * f:3 * f + 3]
-    return p
+    """The full set of a trial's free parameters, the other muscles unexcited."""
+    return task.pulse_layout(True).expand(x) if quadriceps_only else np.asarray(x, dtype=float)
 
 
 def run_trial(task, evaluate, s: PredictSettings, load: float, seed: int, checkpoint: Optional[str] = None,
@@ -114,7 +108,7 @@ def run_trial(task, evaluate, s: PredictSettings, load: float, seed: int, checkp
     b = _trial_bounds(task, s)
     quad = _quadriceps_indices(task)
     objective = _Objective(evaluate, s, load, quad)
-    x_start = _free_parameters(task.typical_parameters(), quad, s.quadriceps_only) if start is None else start
+    x_start = _free_parameters(task, task.typical_parameters(), s.quadriceps_only) if start is None else start
     given = s.start in ("typical", "continuation")
     if s.optimizer == "cmaes":
         opt = CMAES(b, CMAOptions(population_size=s.population_size, sigma0=s.sigma0, max_generations=s.max_generations,

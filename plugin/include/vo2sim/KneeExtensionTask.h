@@ -6,6 +6,7 @@
 #include "vo2sim/EstablishedMuscleEnergetics.h"
 #include "vo2sim/Excitation.h"
 #include "vo2sim/KneeModel.h"
+#include "vo2sim/PulseParameterLayout.h"
 #include "vo2sim/Tsianos2012Muscle.h"
 
 #include <memory>
@@ -55,6 +56,10 @@ namespace vo2sim {
  * one) and owns its State. Results do not depend on the thread count. */
 class KneeExtensionTask {
 public:
+    /// The study's criterion of acceptable kinematics: the movement error of the averaging cycle
+    /// at most 5 deg^2 s (Tsianos & MacFadden 2016, Methods; Result::isAcceptable).
+    static constexpr double AcceptableMovementError_deg2s = 5.0;
+
     enum class Integrator {
         Cvode,            ///< SUNDIALS CVODE, BDF + Newton with a block-arrowhead Jacobian (default)
         CPodes,           ///< Simbody's CPodesIntegrator (BDF)
@@ -197,11 +202,17 @@ public:
         /// of each restart (a stop at an excitation edge or cycle boundary, or a crossing of a
         /// switching angle of the path geometry); empty otherwise.
         std::vector<double> stepTimes_s, restartTimes_s;
+        /// The study's criterion on the averaging cycle (AcceptableMovementError_deg2s).
+        bool isAcceptable() const {
+            return averagingCycle >= 0 && averagingCycle < int(movementError_deg2s.size()) &&
+                   movementError_deg2s[averagingCycle] <= AcceptableMovementError_deg2s;
+        }
     };
 
     /// Summaries of many simulations: row i belongs to parameter set i.
     struct BatchResult {
         int numSets = 0, numCycles = 0, numMuscles = 0;
+        std::vector<std::string> muscleCodes;      ///< the columns of the per-muscle matrices
         std::vector<double> movementError_deg2s;   ///< numSets x numCycles
         std::vector<double> totalMovementError_deg2s, metabolicRate_W, ergometerMeanPower_W;  ///< numSets
         std::vector<double> activation_W, crossBridge_W, recovery_W, basal_W;  ///< numSets
@@ -231,13 +242,18 @@ public:
     const KneeModel& getModel() const;
     int getNumMuscles() const;
     std::vector<std::string> getMuscleCodes() const;
+    /// The knee extensors whose energy is the knee-extensor VO2: VL, VI, VM, RF.
+    static const std::vector<std::string>& getQuadricepsCodes();
     /// Indices of VL, VI, VM, RF in the model's muscles.
     std::vector<int> getQuadricepsIndices() const;
+    /// The parameter layout of all the model's muscles (3 x getNumMuscles() values), or with
+    /// `quadricepsOnly` of the quadriceps alone (12, in getQuadricepsCodes() order).
+    PulseParameterLayout getPulseLayout(bool quadricepsOnly = false) const;
     double getPeriod() const;  ///< T (s)
     const Tsianos2012Muscle& getMuscle(int i) const;
 
-    /// The excitations of a parameter set of 3 x muscles (full) or 12 (quadriceps) values;
-    /// throws InvalidParameter naming the muscle and parameter of a bad value.
+    /// The excitations of a parameter set of either layout (getPulseLayout: 3 x muscles or 12
+    /// quadriceps values); throws InvalidParameter naming the muscle and parameter of a bad value.
     std::vector<Excitation> makeExcitations(const std::vector<double>& parameters) const;
 
     /// @name Parameter-set files (format "vo2sim.excitation_set", docs/cli.md)

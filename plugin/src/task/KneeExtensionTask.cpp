@@ -77,10 +77,20 @@ std::vector<std::string> KneeExtensionTask::getMuscleCodes() const {
     for (const auto& m : m_pool->model.getMuscles()) c.push_back(m.code);
     return c;
 }
+const std::vector<std::string>& KneeExtensionTask::getQuadricepsCodes() {
+    static const std::vector<std::string> codes = {"VL", "VI", "VM", "RF"};
+    return codes;
+}
 std::vector<int> KneeExtensionTask::getQuadricepsIndices() const {
     std::vector<int> q;
-    for (const char* code : {"VL", "VI", "VM", "RF"}) q.push_back(m_pool->model.getMuscleIndex(code));
+    for (const auto& code : getQuadricepsCodes()) q.push_back(m_pool->model.getMuscleIndex(code));
     return q;
+}
+PulseParameterLayout KneeExtensionTask::getPulseLayout(bool quadricepsOnly) const {
+    if (quadricepsOnly) return PulseParameterLayout(getQuadricepsCodes(), getQuadricepsIndices(), getNumMuscles(), getPeriod());
+    std::vector<int> all(static_cast<std::size_t>(getNumMuscles()));
+    for (int j = 0; j < getNumMuscles(); ++j) all[std::size_t(j)] = j;
+    return PulseParameterLayout(getMuscleCodes(), all, getNumMuscles(), getPeriod());
 }
 double KneeExtensionTask::getPeriod() const { return m_pool->model.getTask().period_s; }
 const Tsianos2012Muscle& KneeExtensionTask::getMuscle(int i) const {
@@ -92,31 +102,17 @@ const Tsianos2012Muscle& KneeExtensionTask::getMuscle(int i) const {
 
 std::vector<Excitation> KneeExtensionTask::makeExcitations(const std::vector<double>& p) const {
     const int nm = getNumMuscles();
-    const std::vector<std::string> codes = getMuscleCodes();
-    std::vector<int> free;
-    if (int(p.size()) == 3 * nm) {
-        for (int j = 0; j < nm; ++j) free.push_back(j);
-    } else if (p.size() == 12) {
-        free = getQuadricepsIndices();
-    } else {
+    if (int(p.size()) != 3 * nm && p.size() != 12)
         throw InvalidParameter("knee task", "number of excitation parameters", double(p.size()),
                                parameterCountRequirement(nm));
-    }
+    const PulseParameterLayout layout = getPulseLayout(int(p.size()) != 3 * nm);
+    layout.checkParameters(p, "knee task");
     const double T = getPeriod();
     std::vector<Excitation> e(nm, Excitation::constant(0.0));
-    for (std::size_t f = 0; f < free.size(); ++f) {
-        const int j = free[f];
-        const double A = p[3 * f], phase = p[3 * f + 1], d = p[3 * f + 2];
-        auto bad = [&](int i, const char* name, double v, const std::string& req) {
-            throw InvalidParameter("knee task", codes[j] + " " + name + " (parameters[" + std::to_string(3 * f + i) + "])",
-                                   v, req);
-        };
-        if (!(A >= 0 && A <= 1)) bad(0, "amplitude", A, "must be in [0, 1]");
-        if (!(phase > -0.5 * T && phase <= 0.5 * T))
-            bad(1, "phase_s", phase, "must be in (-T/2, T/2] with T = " + detail::formatValue(T) + " s");
-        if (!(d >= 0 && d <= T)) bad(2, "duration_s", d, "must be in [0, T] with T = " + detail::formatValue(T) + " s");
-        e[j] = Excitation::pulse(A, phase, d, T);
-    }
+    for (int f = 0; f < layout.getNumMuscles(); ++f)
+        e[layout.getMuscleIndices()[f]] = Excitation::pulse(p[3 * f + PulseParameterLayout::Amplitude],
+                                                            p[3 * f + PulseParameterLayout::Phase],
+                                                            p[3 * f + PulseParameterLayout::Duration], T);
     return e;
 }
 
@@ -132,11 +128,7 @@ std::vector<double> KneeExtensionTask::parseParameterSet(const std::string& text
         const detail::JsonView v = root.get("parameters");
         p = v.asNumberArray();
         if (int(p.size()) == 12) {
-            std::vector<double> full(3 * nm, 0.0);
-            const std::vector<int> quads = getQuadricepsIndices();
-            for (int f = 0; f < 4; ++f)
-                for (int i = 0; i < 3; ++i) full[3 * quads[f] + i] = p[3 * f + i];
-            p.swap(full);
+            p = getPulseLayout(true).expand(p);
         } else if (int(p.size()) != 3 * nm) {
             v.fail(std::to_string(p.size()) + " values; expected " + std::to_string(3 * nm) +
                    " (amplitude, phase_s, duration_s per muscle) or 12 (quadriceps only)");
@@ -320,6 +312,7 @@ KneeExtensionTask::BatchResult KneeExtensionTask::simulateBatch(const double* pa
     out.numSets = numSets;
     out.numCycles = settings.numCycles;
     out.numMuscles = nm;
+    out.muscleCodes = getMuscleCodes();
     const double nan = std::numeric_limits<double>::quiet_NaN();
     out.movementError_deg2s.assign(std::size_t(numSets) * settings.numCycles, nan);
     out.totalMovementError_deg2s.assign(numSets, nan);
