@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .. import _core  # noqa: E402
-from ..muscle import Muscle  # noqa: E402
+from ..muscle import Muscle, _load_energetics  # noqa: E402
 
 COLORS = {"slow": "#b2182b", "fast": "#2166ac"}
 
@@ -117,7 +117,8 @@ def draw_energy_velocity(out_dir: str, n: int = 120) -> str:
               title=f"{t} fibers, full excitation, L = L0")
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    fig.suptitle("Energy rate against velocity, energetics set tsianos2012_transcribed", y=1.02)
+    # The set the rates were computed with (the default one), named as the muscle names it.
+    fig.suptitle(f"Energy rate against velocity, energetics set {_load_energetics(None).name}", y=1.02)
     return _save(fig, out_dir, "energy_velocity.png")
 
 
