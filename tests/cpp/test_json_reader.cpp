@@ -10,7 +10,7 @@
 #include "test_util.h"
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -21,8 +21,16 @@ namespace {
 const std::string kFile = std::string(VO2SIM_MODELS_DIR) + "/knee/tsianos2016_knee.json";
 
 // The DataFileError `json` gives, and how long it took (s).
+// This thread's CPU time (s): unlike the wall clock, it does not count the time the thread waits
+// for a core on a shared machine.
+double threadCpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 std::string errorOf(const std::string& json, double* seconds = nullptr) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const double t0 = threadCpuSeconds();
     std::string what;
     try {
         KneeModel::parse(json, "hostile.json");
@@ -31,7 +39,7 @@ std::string errorOf(const std::string& json, double* seconds = nullptr) {
         EXPECT_EQ(e.getFile(), "hostile.json");
         what = e.what();
     }
-    if (seconds) *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (seconds) *seconds = threadCpuSeconds() - t0;
     return what;
 }
 
@@ -55,9 +63,10 @@ TEST(JsonReader, DeepNestingIsRefusedAtTheDepthLimitNotByTheStack) {
 }
 
 TEST(JsonReader, ManyKeysAreReadAndADuplicateFoundInLinearTime) {
-    // The pairwise duplicate check took 41 s for 200,000 keys. Not a wall-clock limit (the
-    // machines are shared): the growth, measured in this process, the fastest of three runs of
-    // each, interleaved. Sixteen times the keys cost about 50 times the time here (the larger
+    // The pairwise duplicate check took 41 s for 200,000 keys. Not a time limit (the machines are
+    // shared): the growth, measured in this process as thread CPU time (the wall clock measured
+    // 168x once, with two optimizer threads on the two cores), the fastest of three runs of each,
+    // interleaved. Sixteen times the keys cost about 50 times the time here (the larger
     // file's tables outgrow the caches), a pairwise check 256 times or more: the limit is
     // between.
     auto keys = [](int n, const std::string& last) {
