@@ -27,7 +27,7 @@ import sys
 from vo2sim.files import read_document, write_json_atomically
 from vo2sim.predict.documents import WINNER_TOLERANCE, search_rate_W, simulate_winner
 from vo2sim.report import write_figures
-from vo2sim.study import vo2_from_rates
+from vo2sim.study import ERROR_LIMIT_DEG2S, vo2_from_rates
 from vo2sim.task import QUADRICEPS, KneeTask
 
 #: What a documented copy leaves out: the winner's time series per load (optional in the schema).
@@ -70,15 +70,15 @@ def resimulated(load: dict, doc: dict, sim: Resimulator) -> dict:
 
 
 def best_known(reference: dict, sim: Resimulator) -> dict:
-    """{load W: (searched, re-simulated) best acceptable rate of the reference's trials}."""
+    """{load W: (searched, re-simulated) best acceptable rate of the reference's trials}: the
+    lowest rate the search accepted, and the lowest re-simulated rate among the trials whose
+    re-simulated movement error is acceptable too."""
     best = {}
     for load in reference["loads"]:
         ok = [t for t in load["trials"] if t["acceptable"]]
-        if not ok:
-            best[load["load_W"]] = (None, None)
-            continue
-        again = [sim(t["parameters"], load["load_W"], reference["vo2_conversion"])["metabolic_rate_W"] for t in ok]
-        best[load["load_W"]] = (min(t["metabolic_rate_W"] for t in ok), min(again))
+        again = [sim(t["parameters"], load["load_W"], reference["vo2_conversion"]) for t in ok]
+        again = [a["metabolic_rate_W"] for a in again if a["movement_error_deg2s"] <= ERROR_LIMIT_DEG2S]
+        best[load["load_W"]] = (min((t["metabolic_rate_W"] for t in ok), default=None), min(again, default=None))
     return best
 
 
@@ -107,7 +107,7 @@ def tables(reference: dict, runs: list, names: list, sim: Resimulator) -> str:
             cells.append(f"{again['metabolic_rate_W']:.2f}{flag}, {_pct(again['metabolic_rate_W'], best[load_W][1])} "
                          f"({_pct(searched, best[load_W][0])})")
         b = best[load_W]
-        bk = "none acceptable" if b[0] is None else f"{b[0]:.2f}, {b[1]:.2f}"
+        bk = "none acceptable" if b[1] is None else f"{b[0]:.2f}, {b[1]:.2f}"
         out.append(f"| {load_W:g} | {bk} | " + " | ".join(cells) + " |")
     out += ["", "Knee-extensor VO2 (L/min, re-simulated) and the runs' spread:", "",
             "| load (W) | " + " | ".join(names) + " | spread |", "|" + "---|" * (2 + len(names))]
@@ -116,6 +116,13 @@ def tables(reference: dict, runs: list, names: list, sim: Resimulator) -> str:
                for doc, pl in zip(runs, per_run) if load_W in pl]
         spread = f"{100 * (max(vo2) - min(vo2)) / min(vo2):.2f} %" if len(vo2) >= 2 else "-"
         out.append(f"| {load_W:g} | " + " | ".join(f"{v:.4f}" for v in vo2) + f" | {spread} |")
+    out += ["", f"Movement error of each prediction's last cycle (deg^2 s, re-simulated; acceptable up to "
+                f"{ERROR_LIMIT_DEG2S:g}):", "", "| load (W) | " + " | ".join(names) + " |", "|" + "---|" * (1 + len(names))]
+    for load_W in sorted(best):
+        errors = [resimulated(pl[load_W], doc, sim)["movement_error_deg2s"] for doc, pl in zip(runs, per_run)
+                  if load_W in pl]
+        out.append(f"| {load_W:g} | " + " | ".join(f"{e:.3f}" + ("" if e <= ERROR_LIMIT_DEG2S else " (over)")
+                                                      for e in errors) + " |")
     out += ["", "Simulations and minutes at each load (restarts and refinement):", "",
             "| load (W) | reference | " + " | ".join(names) + " |", "|" + "---|" * (2 + len(names))]
     ref_pl = {l["load_W"]: l for l in reference["loads"]}

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .files import write_bytes_atomically, write_text_atomically  # noqa: E402
-from .predict.documents import search_rate_W  # noqa: E402
+from .predict.documents import WINNER_TOLERANCE, search_rate_W  # noqa: E402
 from .study import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, load_thigh_vo2_data  # noqa: E402
 
 __all__ = ["write_report", "write_figures"]
@@ -237,14 +237,20 @@ def _winner_tolerance_note(doc: dict) -> str:
 
 def describe_search(s: dict) -> str:
     """A run's search in words, from its recorded settings (results.json's or sensitivity.json's)."""
+    numerics = ""
+    if s.get("search_tolerance") is not None:
+        numerics += f"; simulations at CVODE tolerance {s['search_tolerance']:g}"
+    if s.get("acceptance_margin"):
+        numerics += (f"; the search accepts movement errors up to {100 * s['acceptance_margin']:g} % inside the limit, "
+                     f"the prediction is judged by the limit itself at {WINNER_TOLERANCE:g}")
     if s.get("strategy", "trials") == "converged":
         return (f"up to {s['trials']} CMA-ES restarts per load in the quadriceps' 12 parameters (population growing "
                 f"{s['restart_population_growth']:g}x per restart, stopped when two acceptable ones agree within "
                 f"{100 * s['restart_agreement']:g} %), then a refinement in all 13 muscles; each run stops when its "
                 f"best improves by less than {100 * s['stall_tolerance']:g} % in {s['stall_generations']} generations "
-                f"(at most {s['max_generations']})")
+                f"(at most {s['max_generations']})" + numerics)
     return (f"{s['trials']} trial(s) per load of {s['max_generations']} generations, "
-            f"{'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'}")
+            f"{'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'}" + numerics)
 
 
 def write_figures(doc: dict, out_dir: str, prefix: str) -> List[str]:

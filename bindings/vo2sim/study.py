@@ -36,11 +36,12 @@ ERROR_LIMIT_DEG2S = _core.KneeExtensionTask.acceptable_movement_error_deg2s
 INFEASIBLE_OFFSET = 1e6
 
 
-def constrained_cost(movement_error_deg2s, metabolic_rate_W) -> np.ndarray:
-    """vo2sim's constrained cost: the metabolic rate (W) of an acceptable set, else
+def constrained_cost(movement_error_deg2s, metabolic_rate_W, limit_deg2s: float = ERROR_LIMIT_DEG2S) -> np.ndarray:
+    """vo2sim's constrained cost: the metabolic rate (W) of a set whose movement error is at most
+    `limit_deg2s` (the study's limit unless a search keeps a margin inside it), else
     INFEASIBLE_OFFSET + its movement error; a failed simulation (NaN) costs inf, last."""
     e = np.asarray(movement_error_deg2s, dtype=float)
-    cost = np.where(e <= ERROR_LIMIT_DEG2S, np.asarray(metabolic_rate_W, dtype=float), INFEASIBLE_OFFSET + e)
+    cost = np.where(e <= limit_deg2s, np.asarray(metabolic_rate_W, dtype=float), INFEASIBLE_OFFSET + e)
     return np.where(np.isfinite(cost), cost, np.inf)
 
 

@@ -1,7 +1,9 @@
 """The results documented in docs/ can be re-made by the code as it is: the committed converged
 runs' winners (docs/data_converged_runs.json, docs/data_converged_reference.json, written by
-scripts/summarize_converged.py; their numbers are docs/predict.md's) re-simulated here give
-the documented rates and VO2. So a documented number cannot drift from the code unnoticed.
+scripts/summarize_converged.py; their numbers are docs/predict.md's; and
+docs/data_converged_runs_search3e-5.json, the first runs, whose seed 0 docs/validity.md
+decomposes) re-simulated here give the documented rates and VO2. So a documented number cannot
+drift from the code unnoticed.
 
 The older docs/data_*.json files record runs of earlier engines, as docs/predict.md says beside
 each; they are history, not claims about today's code, and are not re-checked."""
@@ -19,13 +21,13 @@ DOCS = ROOT / "docs"
 
 
 def _documented_winners():
-    """(name, load document, the run's vo2_conversion, num_cycles) for every load of the default
-    command's run (seed 0), and the reference's 23.5 W winner."""
+    """(name, load document, the run) for every load of the default command's run (seed 0), of
+    the first runs' seed 0 (searched at 3e-5) and the reference's 23.5 W winner."""
     out = []
-    runs = json.loads((DOCS / "data_converged_runs.json").read_text())["runs"]
-    first = runs[0]
-    for load in first["loads"]:
-        out.append((f"seed {first['settings']['seed']}, {load['load_W']:g} W", load, first))
+    for name, what in (("data_converged_runs.json", "seed"), ("data_converged_runs_search3e-5.json", "3e-5 seed")):
+        first = json.loads((DOCS / name).read_text())["runs"][0]
+        for load in first["loads"]:
+            out.append((f"{what} {first['settings']['seed']}, {load['load_W']:g} W", load, first))
     ref = json.loads((DOCS / "data_converged_reference.json").read_text())
     load = next(l for l in ref["loads"] if l["load_W"] == 23.5)
     out.append(("reference, 23.5 W", load, ref))

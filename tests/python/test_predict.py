@@ -58,7 +58,7 @@ def test_results_are_schema_valid_and_consistent(tiny_run):
         if ok:  # the lowest-energy acceptable trial wins
             assert win["metabolic_rate_W"] == min(t["metabolic_rate_W"] for t in ok)
         else:   # none acceptable: the closest, flagged
-            assert not l["acceptable"]
+            assert not l["search"]["acceptable"]
             assert win["movement_error_deg2s"] == min(t["movement_error_deg2s"] for t in l["trials"])
         for t in l["trials"]:
             # Population 4 per generation, and the start (the typical set) evaluated as given.
@@ -78,14 +78,63 @@ def test_the_prediction_is_the_winner_simulated_at_a_tight_tolerance_beside_the_
         win = next(t for t in l["trials"] if t["trial"] == l["winning_trial"])
         assert l["winner_tolerance"] == 1e-8
         assert l["search"] == {"metabolic_rate_W": win["metabolic_rate_W"],
-                               "movement_error_deg2s": win["movement_error_deg2s"]}
+                               "movement_error_deg2s": win["movement_error_deg2s"], "acceptable": win["acceptable"]}
         tight = task.simulate(np.asarray(l["parameters"]), load_W=l["load_W"], num_cycles=TINY.num_cycles,
                               relative_tolerance=1e-8, absolute_tolerance=1e-8)
         assert l["metabolic_rate_W"] == pytest.approx(tight.metabolic_rate_W, rel=1e-9)
         assert l["movement_error_deg2s_per_cycle"] == pytest.approx(list(tight.movement_error_deg2s_per_cycle),
                                                                     rel=1e-9)
+        # Acceptable as the study judges it, on the prediction's own motion: its last cycle's
+        # error against the study's 5 deg^2 s, whatever the search saw.
+        assert l["acceptable"] is bool(tight.movement_error_deg2s_per_cycle[-1] <= 5.0)
         # The search's own rate is the same motion at the task's tolerance: close, not equal.
         assert win["metabolic_rate_W"] == pytest.approx(tight.metabolic_rate_W, rel=0.02)
+
+
+def test_the_search_runs_at_its_search_tolerance(tmp_path):
+    """search_tolerance sets CVODE's tolerances of the search's simulations: the winner's search
+    rate is an independent simulation of it at that tolerance (to round-off), not at the
+    engine's default, and the prediction is still its 1e-8 re-simulation."""
+    from vo2sim import KneeTask
+    s = PredictSettings(loads_W=(23.5,), trials=1, optimizer="cmaes", population_size=4, max_generations=1,
+                        num_cycles=1, start="typical", sigma0=0.05, search_tolerance=1e-6)
+    doc = predict(s, str(tmp_path / "out"), report=False, log=open(os.devnull, "w"))
+    validate(json.loads((tmp_path / "out" / "results.json").read_text()))
+    assert doc["settings"]["search_tolerance"] == 1e-6
+    l = doc["loads"][0]
+    p = np.asarray(l["parameters"])
+    task = KneeTask()
+    at = {tol: task.simulate(p, load_W=23.5, num_cycles=1, relative_tolerance=tol, absolute_tolerance=tol,
+                             output_interval_s=0) for tol in (1e-6, 3e-5, 1e-8)}
+    assert l["search"]["metabolic_rate_W"] == pytest.approx(at[1e-6].metabolic_rate_W, rel=1e-12)
+    assert l["search"]["metabolic_rate_W"] != at[3e-5].metabolic_rate_W  # the engine's default was not used
+    assert l["metabolic_rate_W"] == pytest.approx(at[1e-8].metabolic_rate_W, rel=1e-12)
+
+
+def test_the_acceptance_margin_tightens_the_searchs_limit_only():
+    """With acceptance_margin m the search's constrained cost counts a set acceptable up to
+    (1 - m) x 5 deg^2 s: of errors 4.0, 4.6 and 5.2 deg^2 s at m = 0.1 (limit 4.5) only the first
+    costs its rate, the others 1e6 + their error; at m = 0 the study's 5.0 keeps the second."""
+    from vo2sim.predict.objective import _Objective
+
+    def evaluate(X, settings):
+        n = len(X)
+        return {"movement_error": np.array([[4.0], [4.6], [5.2]])[:n], "metabolic_rate_W": np.array([50.0, 40.0, 30.0])[:n],
+                "muscle_metabolic_rate_W": np.zeros((n, 13)), "ergometer_mean_power_W": np.zeros(n),
+                "status": np.zeros(n, dtype=int), "errors": [""] * n}
+    X = np.zeros((3, 12))
+    cost, _ = _Objective(evaluate, PredictSettings(acceptance_margin=0.1), 23.5, [0, 1, 2, 3])(X)
+    np.testing.assert_array_equal(cost, [50.0, 1e6 + 4.6, 1e6 + 5.2])
+    cost, _ = _Objective(evaluate, PredictSettings(), 23.5, [0, 1, 2, 3])(X)
+    np.testing.assert_array_equal(cost, [50.0, 40.0, 1e6 + 5.2])
+
+
+@pytest.mark.parametrize("name,value", [("search_tolerance", 0.0), ("search_tolerance", 1.0),
+                                        ("search_tolerance", "1e-6"), ("acceptance_margin", -0.01),
+                                        ("acceptance_margin", 0.6), ("acceptance_margin", float("nan"))])
+def test_search_tolerance_and_acceptance_margin_out_of_range_are_refused(name, value):
+    with pytest.raises(vo2sim.InvalidParameterError, match=f"predict: invalid {name} = "):
+        PredictSettings(**{name: value}).validate()
 
 
 def test_an_established_energetics_model_is_what_is_minimized_and_reported(tmp_path):

@@ -44,7 +44,7 @@ def cmd_predict(a):
         overrides["num_cycles"] = a.cycles
     for name in ("trials", "optimizer", "cost", "energy_weight", "population_size", "max_generations", "seed", "start",
                  "sigma0", "strategy", "stall_generations", "stall_tolerance", "restart_agreement",
-                 "restart_population_growth", "refine_sigma0"):
+                 "restart_population_growth", "refine_sigma0", "search_tolerance", "acceptance_margin"):
         v = getattr(a, name)
         if v is not None:
             overrides[name] = v
@@ -158,6 +158,11 @@ def preset_population(s) -> str:
     return str((ga_population if s.optimizer == "ga" else cmaes_population)(12 if s.quadriceps_only else 39))
 
 
+def _tolerance_text(v) -> str:
+    from ..task import DEFAULT_SETTINGS
+    return "the engine's, " + _show(DEFAULT_SETTINGS["relative_tolerance"]) if v is None else _show(v)
+
+
 def _ga_options_text(v) -> str:
     return "none (MATLAB's defaults)" if not v else " ".join(f"{k}={_show(x)}" for k, x in v)
 
@@ -230,6 +235,12 @@ def add_parsers(sub) -> None:
     p.add_argument("--refine-sigma0", type=float, default=None, metavar="FRACTION",
                    help="converged: the all-muscle refinement's first step, a fraction of each range ("
                         + d("refine_sigma0") + ")")
+    p.add_argument("--search-tolerance", type=float, default=None, metavar="TOL",
+                   help="CVODE's relative and absolute tolerance of the search's simulations (the prediction is "
+                        "re-simulated at 1e-8 in any case; " + d("search_tolerance", _tolerance_text) + ")")
+    p.add_argument("--acceptance-margin", type=float, default=None, metavar="FRACTION",
+                   help="the search accepts a movement error up to (1 - FRACTION) x 5 deg^2 s, so that the "
+                        "prediction re-simulated at 1e-8 meets the study's 5 (" + d("acceptance_margin") + ")")
     p.add_argument("--cycles", type=int, default=None,
                    help="cycles per simulation from rest, the last averaged (" + d("num_cycles") + ")")
     p.add_argument("--quadriceps-only", action="store_true", help="12 free parameters, the other muscles unexcited")

@@ -18,7 +18,8 @@ _COMPARED_LOAD_KEYS = ("load_W", "metabolic_rate_W", "vo2_pulmonary_rise_L_min",
 _COMPARED_SETTINGS = ("loads_W", "trials", "optimizer", "cost", "energy_weight", "quadriceps_only", "population_size",
                       "max_generations", "seed", "num_cycles", "start", "sigma0", "ga_options",
                       "established_energetics", "strategy", "stall_generations", "stall_tolerance", "restart_agreement",
-                      "restart_population_growth", "refine_sigma0")
+                      "restart_population_growth", "refine_sigma0", "search_tolerance",
+                      "acceptance_margin")
 
 
 def check_baseline(baseline, source: str = "baseline") -> None:

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import _core
 from ..evaluate import TaskSpec
-from ..study import ERROR_LIMIT_DEG2S, vo2_from_rates
+from ..study import vo2_from_rates
 from ..task import DEFAULT_SETTINGS, QUADRICEPS
 from .continuation import continuation_rule_fields
 from .objective import _full_parameters
@@ -72,7 +72,7 @@ def _trial_doc(task, s: PredictSettings, index: int, seed: int, res, wall: float
             "movement_error_deg2s": res.extras_best.get("movement_error_deg2s"),
             "metabolic_rate_W": res.extras_best.get("metabolic_rate_W"),
             "quadriceps_metabolic_rate_W": res.extras_best.get("quadriceps_metabolic_rate_W"),
-            "acceptable": bool(res.extras_best.get("movement_error_deg2s", math.inf) <= ERROR_LIMIT_DEG2S),
+            "acceptable": bool(res.extras_best.get("movement_error_deg2s", math.inf) <= s.search_error_limit_deg2s),
             "parameters": x.tolist(), "evaluations": res.evaluations, "generations": res.generations,
             "wall_time_s": wall, "stop_reason": res.stop_reason,
             "best_cost_per_generation": [h.best_cost if math.isfinite(h.best_cost) else None for h in hist],
@@ -107,7 +107,8 @@ def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], convers
         total = r.metabolic_rate_W
     quad = sum(rate[c] for c in QUADRICEPS)
     pul, ke = vo2_from_rates(total, quad, conversion)
-    return {"load_W": load, "acceptable": win["acceptable"], "winning_trial": win["trial"],
+    # Acceptable as the study judges it: the prediction's own movement error (WINNER_TOLERANCE).
+    return {"load_W": load, "acceptable": r.acceptable, "winning_trial": win["trial"],
             "energetics_model": model, "metabolic_rate_W": total, "quadriceps_metabolic_rate_W": quad,
             "tsianos2012_metabolic_rate_W": r.metabolic_rate_W, "terms_W": terms,
             "vo2_pulmonary_rise_L_min": pul, "vo2_knee_extensors_L_min": ke,
@@ -119,7 +120,8 @@ def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], convers
                            for c, m in r.per_muscle.items()},
             "parameters": win["parameters"],
             "winner_tolerance": WINNER_TOLERANCE,
-            "search": {"metabolic_rate_W": win["metabolic_rate_W"], "movement_error_deg2s": win["movement_error_deg2s"]},
+            "search": {"metabolic_rate_W": win["metabolic_rate_W"], "movement_error_deg2s": win["movement_error_deg2s"],
+                       "acceptable": win["acceptable"]},
             "series": {"time_s": r.time_s.tolist(), "knee_angle_deg": r.knee_angle_deg.tolist(),
                        "target_angle_deg": r.target_angle_deg.tolist(),
                        "excitation": {c: m.excitation.tolist() for c, m in r.per_muscle.items()}},

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import _core
 from ..optimize import CMAES, Bounds, CMAOptions, GAOptions, GeneticAlgorithm, GenerationRecord
-from ..study import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, constrained_cost
+from ..study import INFEASIBLE_OFFSET, constrained_cost
 from ..task import QUADRICEPS
 from .settings import PredictSettings
 
@@ -21,7 +21,10 @@ class _Objective:
         self.first_error: Optional[str] = None  # of a failed simulation, for the message if all fail
 
     def __call__(self, X: np.ndarray):
-        r = self.evaluate(X, {"load_W": self.load, "num_cycles": self.s.num_cycles})
+        settings = {"load_W": self.load, "num_cycles": self.s.num_cycles}
+        if self.s.search_tolerance is not None:
+            settings.update(relative_tolerance=self.s.search_tolerance, absolute_tolerance=self.s.search_tolerance)
+        r = self.evaluate(X, settings)
         err = r["movement_error"][:, -1]
         E = r["metabolic_rate_W"]
         Eq = r["muscle_metabolic_rate_W"][:, self.quad].sum(axis=1)
@@ -31,7 +34,7 @@ class _Objective:
         if self.s.cost == "weighted":
             cost = err + self.s.energy_weight * E
         else:
-            cost = constrained_cost(err, E)
+            cost = constrained_cost(err, E, self.s.search_error_limit_deg2s)
         cost = np.where(ok, cost, np.inf)
         return cost, {"movement_error_deg2s": np.where(ok, err, np.nan), "metabolic_rate_W": np.where(ok, E, np.nan),
                       "quadriceps_metabolic_rate_W": np.where(ok, Eq, np.nan),
@@ -68,7 +71,7 @@ def _describe_cost(cost: float, s: PredictSettings) -> str:
     if s.cost == "weighted":
         return f"cost {cost:.4g}"
     if cost >= INFEASIBLE_OFFSET:
-        return f"movement error {cost - INFEASIBLE_OFFSET:.2f} deg^2 s (acceptable <= {ERROR_LIMIT_DEG2S:g})"
+        return f"movement error {cost - INFEASIBLE_OFFSET:.2f} deg^2 s (acceptable <= {s.search_error_limit_deg2s:g})"
     return f"{cost:.1f} W (acceptable)"
 
 

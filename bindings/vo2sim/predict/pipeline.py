@@ -14,7 +14,7 @@ from ..evaluate import DEFAULT_WORKER_TIMEOUT_S, ClusterLostError, TaskSpec, mak
 from ..files import read_document, record_settings, write_json_atomically
 from ..optimize import GenerationRecord
 from ..progress import Progress
-from ..study import ERROR_LIMIT_DEG2S, load_vo2_conversion
+from ..study import load_vo2_conversion
 from .continuation import choose_start, continuation_order
 from .converged import converged_load
 from .documents import RESULTS_FORMAT, _load_doc, _settings_doc, _trial_doc
@@ -91,7 +91,7 @@ def _predict(settings, out_dir, resume, scheduler, spec, report, line: Progress,
 
             def progress(rec: GenerationRecord):
                 err = rec.extras.get("movement_error_deg2s", np.array([np.nan]))
-                feasible = float(np.mean(err <= ERROR_LIMIT_DEG2S)) if err.size else 0.0
+                feasible = float(np.mean(err <= settings.search_error_limit_deg2s)) if err.size else 0.0
                 elapsed = time.perf_counter() - t_start
                 if not first_generation:
                     first_generation.append(rec.generation)

@@ -12,7 +12,7 @@ from ..optimize import GAOptions, OptimizerError
 from ..optimize.cmaes import default_population as cmaes_default_population
 from ..optimize.common import MAX_RUN_EVALUATIONS, check_max_generations, check_population_size
 from ..optimize.ga import default_population as ga_default_population
-from ..study import STUDY_LOADS_W
+from ..study import ERROR_LIMIT_DEG2S, STUDY_LOADS_W
 from ..task import DEFAULT_SETTINGS
 
 __all__ = ["PredictSettings", "PRESETS", "STARTS", "STRATEGIES", "trial_seed", "restart_population"]
@@ -66,6 +66,26 @@ class PredictSettings:
     restart_agreement: float = 0.005
     restart_population_growth: float = 2.0  #: population factor per restart (2: IPOP; 1: same-size restarts)
     refine_sigma0: float = 0.02
+    #: CVODE's relative and absolute tolerance of the search's simulations; None: the engine's
+    #: default (DEFAULT_SETTINGS, 3e-5), chosen to rank a population as a 1e-9 reference ranks it.
+    #: The lowest rate among tens of thousands of candidates is also the one whose integration
+    #: error lowered it most: measured on the 67 restart winners of the converged runs of
+    #: docs/predict.md, their rates at 3e-5 were 0.26 % below their 1e-8 rates on average and up
+    #: to 1.42 %, their movement errors off by up to 10 %; at 3e-6, within 0.08 % and 1.0 %, for
+    #: 1.46 times the time per simulation (docs/predict.md, "Search tolerance").
+    search_tolerance: Optional[float] = None
+    #: The search counts a set acceptable when its movement error is at most (1 - margin) times
+    #: the study's 5 deg^2 s (search_error_limit_deg2s); the prediction, re-simulated at 1e-8, is
+    #: judged by the study's limit itself. The constrained optimum lies on the limit, and the
+    #: winner's error at the search's tolerance is the lowest among its neighbours' errors:
+    #: measured, the converged preset's winner at 0 W searched at 3e-6 without a margin had
+    #: 5.12 deg^2 s at 1e-8 (+2.4 %), two others 5.00 and 5.01 (docs/predict.md, "Search tolerance").
+    acceptance_margin: float = 0.0
+
+    @property
+    def search_error_limit_deg2s(self) -> float:
+        """The movement error (deg^2 s per cycle) the search accepts: ERROR_LIMIT_DEG2S x (1 - acceptance_margin)."""
+        return ERROR_LIMIT_DEG2S * (1.0 - self.acceptance_margin)
 
     def validate(self) -> None:
         """Raise InvalidParameterError (or OptimizerError, a ValueError too) naming the first
@@ -111,6 +131,12 @@ class PredictSettings:
                        why="the factor by which each restart's population grows")
         require_number("predict", "refine_sigma0", self.refine_sigma0, 0, 1, lo_open=True,
                        why="a fraction of each parameter's range")
+        require_number("predict", "acceptance_margin", self.acceptance_margin, 0, 0.5,
+                       why="the fraction of the 5 deg^2 s limit the search keeps inside it")
+        if self.search_tolerance is not None:
+            # The knee task checks its tolerances too, but only once the run has begun writing.
+            require_number("predict", "search_tolerance", self.search_tolerance, 0, 1, lo_open=True, hi_open=True,
+                           why="CVODE's relative and absolute tolerance of the search (None: the engine's default)")
         population = self.population_size
         if population is None:  # the optimizer's default for the study's 39 (or 12) parameters
             default = ga_default_population if self.optimizer == "ga" else cmaes_default_population
@@ -174,7 +200,8 @@ PRESETS: Dict[str, PredictSettings] = {
                              start="continuation", sigma0=0.05),
     "converged": PredictSettings(trials=4, optimizer="cmaes", strategy="converged", start="continuation",
                                  sigma0=0.1, max_generations=600, stall_generations=50, stall_tolerance=0.005,
-                                 restart_agreement=0.005, refine_sigma0=0.02),
+                                 restart_agreement=0.005, refine_sigma0=0.02, search_tolerance=3e-6,
+                                 acceptance_margin=0.03),
     # The reference for "converged" (docs/predict.md), run once with its own seeds: five restarts
     # with a wider first step, populations growing 1.5x (11 to 56), each to a tight stall, none
     # stopped early by agreement, then the refinement in all muscles to the same tight stall. Its
