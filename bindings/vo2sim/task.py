@@ -143,13 +143,14 @@ class KneeTask:
 
     @property
     def num_parameters(self) -> int:
-        return 3 * len(self.muscle_codes)
+        return self._core.pulse_layout(False).num_parameters
 
     def parameters_from_pulses(self, pulses: Mapping[str, PulseSpec], quadriceps_only: bool = False) -> np.ndarray:
         """A parameter vector from {code: (amplitude, phase_s, duration_s)} (or dicts with those
         keys); unnamed muscles are unexcited. With ``quadriceps_only`` the 12-value form."""
-        codes = QUADRICEPS if quadriceps_only else self.muscle_codes
-        p = np.zeros(3 * len(codes))
+        layout = self.pulse_layout(quadriceps_only)
+        codes, n = list(layout.muscle_codes), PulseParameterLayout.parameters_per_muscle
+        p = np.zeros(layout.num_parameters)
         for code, spec in pulses.items():
             if code not in codes:
                 raise _core.InvalidParameterError(
@@ -164,7 +165,7 @@ class KneeTask:
                 raise _core.InvalidParameterError(
                     f"knee task: invalid pulse of {code} = {spec!r}: expected (amplitude, phase_s, duration_s)")
             i = codes.index(code)
-            p[3 * i:3 * i + 3] = [float(x) for x in spec]
+            p[n * i:n * i + n] = [float(x) for x in spec]
         return p
 
     def load_parameters(self, path: Union[str, os.PathLike]) -> np.ndarray:

@@ -60,20 +60,22 @@ def main(argv=None) -> int:
     def run(load, p, tol):
         return task.simulate(p, load_W=load, relative_tolerance=tol, absolute_tolerance=tol, output_interval_s=0)
 
-    def runs_everywhere(load, p):
+    def at_every_tolerance(load, p):
+        """{tolerance: result} for tols and 1e-8, or None if one fails (as a winner the search saw
+        fail, NaN, does here too: no comparison)."""
         try:
-            return all(run(load, p, tol) for tol in tols + [1e-8])
-        except IntegrationError:  # a winner the search saw fail (NaN) fails here too: no comparison
-            return False
-    kept = [(load, p) for load, p in sets if runs_everywhere(load, p)]
+            return {tol: run(load, p, tol) for tol in tols + [1e-8]}
+        except IntegrationError:
+            return None
+    kept = [(sp, r) for sp, r in ((sp, at_every_tolerance(*sp)) for sp in sets) if r is not None]
     if len(kept) < len(sets):
         print(f"{len(sets) - len(kept)} of them fail at some tolerance (left out)")
-    sets = kept
-    tight = [run(load, p, 1e-8) for load, p in sets]
+    sets, results = [sp for sp, _ in kept], [r for _, r in kept]
+    tight = [r[1e-8] for r in results]
     rows = []
     print(" tolerance  steps   rhs   rate - rate(1e-8), %: mean    min    max    rms | error, %: min    max   rms")
     for tol in tols:
-        res = [run(load, p, tol) for load, p in sets]
+        res = [r[tol] for r in results]
         dr = np.array([100 * (r.metabolic_rate_W / t.metabolic_rate_W - 1) for r, t in zip(res, tight)])
         de = np.array([100 * (r.movement_error_deg2s_per_cycle[-1] / t.movement_error_deg2s_per_cycle[-1] - 1)
                        for r, t in zip(res, tight)])

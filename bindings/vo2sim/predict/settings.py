@@ -13,7 +13,7 @@ from ..optimize.cmaes import default_population as cmaes_default_population
 from ..optimize.common import MAX_RUN_EVALUATIONS, check_max_generations, check_population_size
 from ..optimize.ga import default_population as ga_default_population
 from ..study import ERROR_LIMIT_DEG2S, STUDY_LOADS_W
-from ..task import DEFAULT_SETTINGS
+from ..task import DEFAULT_SETTINGS, make_settings
 
 __all__ = ["PredictSettings", "PRESETS", "STARTS", "STRATEGIES", "trial_seed", "restart_population"]
 
@@ -134,9 +134,13 @@ class PredictSettings:
         require_number("predict", "acceptance_margin", self.acceptance_margin, 0, 0.5,
                        why="the fraction of the 5 deg^2 s limit the search keeps inside it")
         if self.search_tolerance is not None:
-            # The knee task checks its tolerances too, but only once the run has begun writing.
-            require_number("predict", "search_tolerance", self.search_tolerance, 0, 1, lo_open=True, hi_open=True,
-                           why="CVODE's relative and absolute tolerance of the search (None: the engine's default)")
+            # The knee task's own check of its tolerances (KneeExtensionTask::validateSettings),
+            # made now: the task would make it only once the run has begun writing.
+            try:
+                make_settings(relative_tolerance=self.search_tolerance, absolute_tolerance=self.search_tolerance)
+            except _core.InvalidParameterError as e:
+                bad("search_tolerance", self.search_tolerance,
+                    f"CVODE's relative and absolute tolerance of the search (None: the engine's default): {e}")
         population = self.population_size
         if population is None:  # the optimizer's default for the study's 39 (or 12) parameters
             default = ga_default_population if self.optimizer == "ga" else cmaes_default_population
