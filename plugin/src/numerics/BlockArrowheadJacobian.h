@@ -147,21 +147,33 @@ public:
 
     /// z = P^-1 r for P = I - gamma J (the gamma of the last setup or refactor).
     int solve(const double* r, double* z) {
-        const int g = int(m_globals.size());
+        // The knee task's two globals get loops over them that the compiler unrolls (the same
+        // sums in the same order as the general loops).
+        return m_globals.size() == 2 ? solveWith<2>(r, z) : solveWith<0>(r, z);
+    }
+
+private:
+    /// solve() with G globals (0: as many as there are).
+    template <int G>
+    int solveWith(const double* r, double* z) {
+        // Every variable is a global, a block member or a sink, so each z[i] is written below.
+        const int g = G > 0 ? G : int(m_globals.size());
         const std::size_t nb = m_blocks.size();
-        for (int i = 0; i < m_n; ++i) z[i] = r[i];
         double rg[kMaxGlobals];
         for (int k = 0; k < g; ++k) rg[k] = r[m_globals[k]];
         for (std::size_t j = 0; j < nb; ++j) {
             const auto& b = m_blocks[j];
             double* w = m_w[j].data();
-            double rev[MaxBlock];
+            const double* dc = m_dc[j].data();
+            double rev[MaxBlock] = {};  // (entries past the block's size are never read)
             for (int q = 0; q < b.second; ++q) rev[b.second - 1 - q] = r[b.first + q];
             m_D[j].solve(rev);
-            for (int q = 0; q < b.second; ++q) w[q] = rev[b.second - 1 - q];
             // B_j w_j with B_j = -gamma g_j dc_j^T
             double dcw = 0;
-            for (int q = 0; q < b.second; ++q) dcw += m_dc[j](q) * w[q];
+            for (int q = 0; q < b.second; ++q) {
+                w[q] = rev[b.second - 1 - q];
+                dcw += dc[q] * w[q];
+            }
             const double s = -m_gamma * dcw;
             for (int k = 0; k < g; ++k) rg[k] -= s * m_g[j * g + k];
         }
@@ -191,7 +203,6 @@ public:
         return 0;
     }
 
-private:
     using Block = Eigen::Matrix<double, MaxBlock, MaxBlock>;
     using Vec = Eigen::Matrix<double, MaxBlock, 1>;
     // Sizes bounded at compile time: no heap allocation in setup, factor or solve, and each

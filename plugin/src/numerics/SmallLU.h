@@ -21,11 +21,13 @@ public:
     /// which the caller tests.
     void factor(int n) {
         m_n = n;
-        // The sizes that occur (a lumped muscle's 9 states, 11 with lagged recovery; a motor
-        // unit's 2 or 3; the knee's 2 globals) get loops the compiler unrolls.
+        // The sizes that occur (a lumped muscle's 8 states, 9 when both fibre types yield, 11
+        // with lagged recovery; a motor unit's 2 or 3; the knee's 2 globals) get loops the
+        // compiler unrolls.
         switch (n) {
         case 2: return factorN<2>();
         case 3: return factorN<3>();
+        case 8: return factorN<8>();
         case 9: return factorN<9>();
         case 11: return factorN<11>();
         default: return factorAny(n);
@@ -36,6 +38,7 @@ public:
         switch (m_n) {
         case 2: return solveN<2>(x);
         case 3: return solveN<3>(x);
+        case 8: return solveN<8>(x);
         case 9: return solveN<9>(x);
         case 11: return solveN<11>(x);
         default: return solveAny(m_n, x);
@@ -43,10 +46,16 @@ public:
     }
 
 private:
+    // Sizes above Max never reach these (factor() is given n <= Max); the guard keeps the
+    // compiler from instantiating loops past the storage.
     template <int N>
-    void factorN() { factorAny(N); }
+    void factorN() {
+        if constexpr (N <= Max) factorAny(N);
+    }
     template <int N>
-    void solveN(double* x) const { solveAny(N, x); }
+    void solveN(double* x) const {
+        if constexpr (N <= Max) solveAny(N, x);
+    }
 
     // Inlined into the fixed-size versions above, where n is a constant.
     inline __attribute__((always_inline)) void factorAny(int n) {

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace vo2sim {
 
@@ -143,7 +144,17 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Ex
         return in;
     };
 
-    State rs = s;  // the Simbody right-hand side's scratch state
+    // Scratch states for the Simbody right-hand side (rs) and its mass matrix (js); the
+    // compiled one never realizes a State, so it copies none (a copy weighs as much as several
+    // steps of a short run, docs/benchmarks.md). Outputs and snapshots use s itself, which ends
+    // at the last state anyway.
+    std::optional<State> rsOpt, jsOpt;
+    if (!compiled) {
+        rsOpt.emplace(s);
+        jsOpt.emplace(s);
+    }
+    std::vector<State*> states{&s};
+    if (!compiled) states.insert(states.end(), {&*rsOpt, &*jsOpt});
     std::string lastRejection;
     long rhsCount = 0;
     // Path lengths and their derivatives at one knee angle in the current region. A Jacobian
@@ -165,6 +176,7 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Ex
     Tsianos2012Muscle::Outputs muscleOut;
     auto simbodyRhs = [&](double t, const double* y, double* yd) {
         ++rhsCount;
+        State& rs = *rsOpt;
         rs.updTime() = t;
         // A State's y and its derivative are contiguous; element access through SimTK's Vector
         // is a call per element (3 % of the run in callgrind), so copy through pointers.
@@ -215,7 +227,6 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Ex
         sinks.emplace_back(z0 + m_zFirst[j] + nm, int(Tsianos2012MuscleForce::NumIntegrals));
     }
     detail::BlockArrowheadJacobian<kMaxMuscleStates> arrow(ny, {0, 1}, blocks, scale, sinks);
-    State js = s;  // scratch state for the Simbody mass matrix
     double jt = 0;
     detail::CvodeSolver::Preconditioner prec;
     // Block columns: only the muscles' own derivatives, at the right-hand side's time, with the
@@ -240,7 +251,6 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Ex
         reuseAfterRestart = false;
         haveJacobian = true;
         jt = t;
-        js.updTime() = t;
         return arrow.setup(
             yy, fy, jok, jcur, gamma, [&](const double* yp, double* fp) { return rhs(jt, yp, fp); },
             // The coupling scalars: each muscle's tendon force, a function of its fascicle length.
@@ -255,6 +265,8 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Ex
                 if (compiled) {
                     M = table.calcTerms(yp[0]).mass;
                 } else {
+                    State& js = *jsOpt;
+                    js.updTime() = jt;
                     js.updQ()[0] = yp[0];
                     system.realize(js, Stage::Position);
                     Matrix Ms;
@@ -321,7 +333,7 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Ex
             return 0;
         });
 
-    State os = s;  // output state
+    State& os = s;  // output state
     auto load = [&](State& st, double t, const std::vector<double>& v) {
         st.updTime() = t;
         Vector& Y = st.updY();
@@ -350,10 +362,10 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Ex
         const double b = breaks[seg];
         segA = a;
         segB = b;
-        setIntervals(rs, a, b);
-        setIntervals(os, a, b);
-        setIntervals(js, a, b);
-        for (State* st : {&rs, &os, &js}) setRegion(*st);
+        for (State* st : states) {
+            setIntervals(*st, a, b);
+            setRegion(*st);
+        }
         startSegment(y.data());
         if (holdBranches) chooseBranches(y.data());
         restartAt(a, b);
@@ -400,7 +412,7 @@ void KneeExtensionTask::Simulator::integrateCvode(State& s, const std::vector<Ex
                     if (dir[i] != 0) region = dir[i] > 0 ? i + 1 : i;
                 for (int k = 0; k < nUnits; ++k)
                     if (dir[nSwitches + k] != 0) riseFall[k] = dir[nSwitches + k] > 0 ? 1 : -1;
-                for (State* st : {&rs, &os, &js}) setRegion(*st);
+                for (State* st : states) setRegion(*st);
                 h = solver.getLastStep();
                 writeImposed(t, y.data());
                 restartAt(t, b);
