@@ -363,8 +363,13 @@ def _summary(settings: PredictSettings, cases: Sequence[Case], results: Dict[str
                 "movement_error_deg2s": l["movement_error_deg2s_per_cycle"][-1],
                 "vo2_knee_extensors_change_percent": 100 * (l["vo2_knee_extensors_L_min"] / n["vo2_knee_extensors_L_min"] - 1),
                 "vo2_pulmonary_rise_change_percent": 100 * (l["vo2_pulmonary_rise_L_min"] / n["vo2_pulmonary_rise_L_min"] - 1)})
+        trials = [t for l in results[case.name]["loads"] for t in l["trials"]]
         entry = {"name": case.name, "parameter": case.parameter, "value": case.value, "description": case.description,
-                 "loads": loads, "moment_capacity": capacity}
+                 "loads": loads, "moment_capacity": capacity,
+                 # The search's cost: each trial's wall time is summed over every process that
+                 # resumed it, so these hold for a run killed and resumed too.
+                 "simulations": int(sum(t["evaluations"] for t in trials)),
+                 "search_wall_time_s": float(sum(t["wall_time_s"] for t in trials))}
         if case.parameter == "quadriceps":
             which = "least" if case.name.startswith("least") else "most"
             entry["configuration"] = economy[which]["configuration"]
@@ -372,4 +377,6 @@ def _summary(settings: PredictSettings, cases: Sequence[Case], results: Dict[str
         out.append(entry)
     return {"format": SENSITIVITY_FORMAT, "format_version": 1, "vo2sim_version": _core.__version__,
             "settings": {**dataclasses.asdict(settings), "loads_W": list(settings.loads_W)},
-            "nominal_values": _nominal_values(base_json), "economy": economy, "cases": out, "wall_time_s": wall_s}
+            "nominal_values": _nominal_values(base_json), "economy": economy, "cases": out, "wall_time_s": wall_s,
+            "simulations": int(sum(c.get("simulations", 0) for c in out)),
+            "search_wall_time_s": float(sum(c.get("search_wall_time_s", 0.0) for c in out))}

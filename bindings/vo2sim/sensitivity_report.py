@@ -63,6 +63,13 @@ def _economy_figure(doc: dict) -> str:
     return _png(fig)
 
 
+def _cost(doc: dict) -> str:
+    if "search_wall_time_s" not in doc:
+        return f"Wall time {doc['wall_time_s'] / 60:.1f} min."
+    return (f"The searches: {doc['simulations']:,} simulations, {doc['search_wall_time_s'] / 60:.1f} min (each trial's "
+            f"time summed over the processes that ran it).")
+
+
 def _capacity_row(case: dict) -> str:
     cells = []
     for l in case["moment_capacity"]["loads"]:
@@ -70,6 +77,33 @@ def _capacity_row(case: dict) -> str:
         where = f"{short[0]:.0f}-{short[1]:.0f} deg" if short else "none"
         cells.append(f"<td>{l['largest_required_to_capacity']:.2f} ({l['at_knee_angle_deg']:.0f} deg); {where}</td>")
     return f"<tr><td style='text-align:left'>{html.escape(case['name'])}</td>{''.join(cells)}</tr>"
+
+
+def markdown_table(doc: dict) -> str:
+    """The table of docs/sensitivity.md from a sensitivity.json: per case the knee-extensor VO2
+    (L/min) at every load and its change from nominal (\\* not acceptable, with the last cycle's
+    movement error in deg^2 s), the simulations and the search's minutes."""
+    loads = [l["load_W"] for l in doc["cases"][0]["loads"]]
+    head = ["case"] + [f"{w:g} W" for w in loads] + ["simulations", "search (min)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for c in doc["cases"]:
+        if "failed" in c:
+            cells = ["failed" for _ in loads]
+        else:
+            cells = []
+            for l in c["loads"]:
+                v = f"{l['vo2_knee_extensors_L_min']:.3f}"
+                if c["name"] != "nominal":
+                    v += f", {l['vo2_knee_extensors_change_percent']:+.1f} %"
+                if not l["acceptable"]:
+                    v += f"\\* ({l['movement_error_deg2s']:.3g})"
+                cells.append(v)
+        cost = ([f"{c['simulations']:,}", f"{c['search_wall_time_s'] / 60:.1f}"] if "simulations" in c else ["", ""])
+        lines.append("| " + " | ".join([c["description"] if c["name"] != "nominal" else "nominal"] + cells + cost) + " |")
+    if "simulations" in doc:
+        lines.append("| all cases | " + " | ".join("" for _ in loads) +
+                     f" | {doc['simulations']:,} | {doc['search_wall_time_s'] / 60:.1f} |")
+    return "\n".join(lines)
 
 
 def write_sensitivity_report(doc: dict, out_dir: str) -> str:
@@ -102,7 +136,7 @@ def write_sensitivity_report(doc: dict, out_dir: str) -> str:
     page = html_page("vo2sim sensitivity analysis", f"""<h1>vo2sim: sensitivity of the predicted VO2</h1>
 <p>vo2sim {html.escape(doc['vo2sim_version'])}; every case re-optimized ({html.escape(s['optimizer'])},
 {html.escape(describe_search(s))}) with the nominal case's seeds; knee-extensor VO2
-and its change from nominal (n.a.: kinematics not acceptable at this budget). Wall time {doc['wall_time_s'] / 60:.1f} min.</p>
+and its change from nominal (n.a.: kinematics not acceptable at this budget). {_cost(doc)}</p>
 <table><tr><th>case</th><th>change</th>{head}</tr>{rows}</table>
 <h2>Quadriceps economy at maximal excitation (within the study's Table 2 ranges)</h2>
 <p>{html.escape(eco.get('definition', ''))}; {eco.get('combinations_searched', 0)} combinations searched.</p>

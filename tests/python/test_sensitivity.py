@@ -54,6 +54,11 @@ def test_the_report_and_json_of_a_run(tmp_path):
         # The range enters only the target (the dynamics are the same), so at this tiny budget
         # the same sets may win; their error against the moved target must differ.
         assert c["movement_error_deg2s"] != pytest.approx(n["movement_error_deg2s"], rel=1e-3)
+    # The searches' cost: one generation of 4 at one load per case and the given start, which
+    # CMA-ES evaluates as it is in the first generation: 5 simulations each.
+    assert [c["simulations"] for c in doc["cases"]] == [5, 5] and doc["simulations"] == 10
+    assert all(c["search_wall_time_s"] > 0 for c in doc["cases"])
+    assert doc["search_wall_time_s"] == pytest.approx(sum(c["search_wall_time_s"] for c in doc["cases"]))
     assert_images_load_in_chromium((tmp_path / "sensitivity.html").read_text(), tmp_path, at_least=2)
 
 
@@ -117,6 +122,29 @@ def test_a_killed_run_resumes_without_redoing_finished_cases(tmp_path):
     fresh = run_sensitivity(str(tmp_path / "b"), TINY, cases=cases, log=QUIET)
     strip = lambda d: [c["loads"] for c in d["cases"]]  # noqa: E731
     assert strip(resumed) == strip(fresh)
+    # The resumed process did not search nominal, yet its cost is the killed process's.
+    killed = json.loads(done.read_text())
+    assert resumed["cases"][0]["search_wall_time_s"] == sum(t["wall_time_s"] for l in killed["loads"] for t in l["trials"]) > 0
+    assert resumed["simulations"] == fresh["simulations"] == 10
+
+
+def test_the_documented_table_marks_unacceptable_and_failed_case_loads():
+    from vo2sim.sensitivity_report import markdown_table
+    load = lambda vo2, change, ok, err: {"load_W": 0.0, "vo2_knee_extensors_L_min": vo2,  # noqa: E731
+                                         "vo2_knee_extensors_change_percent": change, "acceptable": ok,
+                                         "movement_error_deg2s": err}
+    doc = {"cases": [
+        {"name": "nominal", "description": "the model as built", "loads": [load(0.2143, 0.0, True, 4.9)],
+         "simulations": 1200, "search_wall_time_s": 90.0},
+        {"name": "least_economical", "description": "lowest economy", "loads": [load(0.3, 40.0, False, 232.4)],
+         "simulations": 300, "search_wall_time_s": 30.0},
+        {"name": "x", "description": "x", "failed": "SM past Lmax", "loads": [load(None, None, False, None)]}],
+        "simulations": 1500, "search_wall_time_s": 120.0}
+    lines = markdown_table(doc).splitlines()
+    assert lines[2] == "| nominal | 0.214 | 1,200 | 1.5 |"
+    assert lines[3] == "| lowest economy | 0.300, +40.0 %\\* (232) | 300 | 0.5 |"
+    assert lines[4] == "| x | failed |  |  |"
+    assert lines[5] == "| all cases |  | 1,500 | 2.0 |"
 
 
 def test_model_variants_carry_their_changes_and_sources():
