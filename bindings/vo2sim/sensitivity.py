@@ -50,7 +50,7 @@ from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict
 from .task import QUADRICEPS
 
 __all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "economy_search", "find_extremes",
-           "model_variant", "moment_capacity", "quadriceps_options", "run_sensitivity"]
+           "case_model", "model_variant", "moment_capacity", "quadriceps_options", "run_sensitivity"]
 
 SENSITIVITY_LOADS_W = (0.0, 11.0, 23.5)
 SENSITIVITY_FORMAT = "vo2sim.sensitivity"
@@ -252,7 +252,9 @@ def moment_capacity(model_json: str, loads_W: Sequence[float]) -> Optional[dict]
 
 # -- the pipeline ------------------------------------------------------------------------------------
 
-def _case_model(case: Case, base_json: str, economy: dict) -> str:
+def case_model(case: Case, base_json: str, economy: dict) -> str:
+    """The knee model file (JSON) of a case: the base model, or its variant with the case's
+    change (the economy search's configuration for the quadriceps cases)."""
     if case.parameter == "nominal":
         return base_json
     if case.parameter == "quadriceps":
@@ -309,7 +311,7 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
             print(f"sensitivity: case {case.name} ({k + 1}/{len(cases)}) already done", file=log, flush=True)
         else:
             print(f"sensitivity: case {case.name} ({k + 1}/{len(cases)}): {case.description}", file=log, flush=True)
-            spec = TaskSpec(model_json=_case_model(case, base_json, economy))
+            spec = TaskSpec(model_json=case_model(case, base_json, economy))
             try:
                 results[case.name] = predict(settings, d, resume=resume and os.path.isdir(d), scheduler=scheduler,
                                              spec=spec, report=False, log=log, worker_timeout_s=worker_timeout_s)
@@ -344,7 +346,7 @@ def _summary(settings: PredictSettings, cases: Sequence[Case], results: Dict[str
     out = []
     for case in cases:
         loads = []
-        capacity = moment_capacity(_case_model(case, base_json, economy), settings.loads_W)
+        capacity = moment_capacity(case_model(case, base_json, economy), settings.loads_W)
         if "failed" in results[case.name]:
             out.append({"name": case.name, "parameter": case.parameter, "value": case.value,
                         "description": case.description, "failed": results[case.name]["failed"],

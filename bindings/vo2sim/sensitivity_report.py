@@ -106,6 +106,20 @@ def markdown_table(doc: dict) -> str:
     return "\n".join(lines)
 
 
+def write_figures(doc: dict, prefix: str) -> list:
+    """The report's two figures as PNG files PREFIX_knee_range_upper_limit.png and
+    PREFIX_economy.png (for docs/figures); their paths."""
+    import base64
+    paths = []
+    for name, png in (("knee_range_upper_limit", _upper_limit_figure(doc)), ("economy", _economy_figure(doc))):
+        path = f"{prefix}_{name}.png"
+        with open(path + ".tmp", "wb") as f:
+            f.write(base64.b64decode(png))
+        os.replace(path + ".tmp", path)
+        paths.append(path)
+    return paths
+
+
 def write_sensitivity_report(doc: dict, out_dir: str) -> str:
     """out_dir/sensitivity.html, atomically; its path."""
     imgs = [("VO2 against the upper limit of the knee range", _upper_limit_figure(doc)),
