@@ -11,7 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .files import write_text_atomically  # noqa: E402
+from .files import write_bytes_atomically, write_text_atomically  # noqa: E402
 from .report import _png, describe_search, html_page, image_sections, plot_measured_thigh_vo2  # noqa: E402
 
 __all__ = ["write_sensitivity_report"]
@@ -113,9 +113,7 @@ def write_figures(doc: dict, prefix: str) -> list:
     paths = []
     for name, png in (("knee_range_upper_limit", _upper_limit_figure(doc)), ("economy", _economy_figure(doc))):
         path = f"{prefix}_{name}.png"
-        with open(path + ".tmp", "wb") as f:
-            f.write(base64.b64decode(png))
-        os.replace(path + ".tmp", path)
+        write_bytes_atomically(path, base64.b64decode(png))
         paths.append(path)
     return paths
 
