@@ -23,10 +23,7 @@ import sys
 
 from vo2sim import causes, jsonfile
 from vo2sim.files import write_json_atomically
-from vo2sim.predict.documents import read_results
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from summarize_converged import compact  # noqa: E402
+from vo2sim.predict.documents import compact, read_results
 
 
 def main(argv=None) -> int:

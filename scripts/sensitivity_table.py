@@ -15,11 +15,8 @@ import os
 import sys
 
 from vo2sim.files import read_document, write_json_atomically
-from vo2sim.predict.documents import read_results
+from vo2sim.predict.documents import compact, read_results
 from vo2sim.sensitivity_report import markdown_table, write_figures
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from summarize_converged import compact  # noqa: E402
 
 
 def main(argv=None) -> int:
@@ -31,11 +28,11 @@ def main(argv=None) -> int:
     doc = read_document(os.path.join(a.dir, "sensitivity.json"), "sensitivity", "sensitivity run")
     print(markdown_table(doc))
     if a.save_runs:
-        runs = {c["name"]: compact(read_results(os.path.join(a.dir, "cases", c["name"], "results.json")))
+        runs = {c["name"]: compact(read_results(os.path.join(a.dir, "cases", c["name"])))
                 for c in doc["cases"] if "failed" not in c}
         write_json_atomically(a.save_runs, {"sensitivity": doc, "runs": runs})
     if a.figures:
-        for path in write_figures(doc, a.figures):
+        for path in write_figures(doc, os.path.dirname(a.figures) or ".", os.path.basename(a.figures)):
             print(path, file=sys.stderr)
     return 0
 

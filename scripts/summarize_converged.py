@@ -25,20 +25,11 @@ import os
 import sys
 
 from vo2sim.files import read_document, write_json_atomically
-from vo2sim.predict.documents import WINNER_TOLERANCE, search_rate_W, simulate_winner
+from vo2sim.predict.documents import WINNER_TOLERANCE, compact, search_rate_W, simulate_winner
 from vo2sim.report import write_figures
 from vo2sim.study import ERROR_LIMIT_DEG2S, vo2_from_rates
 from vo2sim.task import QUADRICEPS, KneeTask
 
-#: What a documented copy leaves out: the winner's time series per load (optional in the schema).
-_LEFT_OUT_PER_LOAD = ("series",)
-
-
-def compact(doc: dict) -> dict:
-    """`doc` without the time series (see the module docstring)."""
-    out = dict(doc)
-    out["loads"] = [{k: v for k, v in load.items() if k not in _LEFT_OUT_PER_LOAD} for load in doc["loads"]]
-    return out
 
 
 class Resimulator:

@@ -264,16 +264,23 @@ def describe_search(s: dict) -> str:
             f"{'quadriceps only' if s['quadriceps_only'] else 'all 13 muscles'}" + numerics)
 
 
-def write_figures(doc: dict, out_dir: str, prefix: str) -> List[str]:
-    """The report's convergence and knee-extensor VO2 figures as PNG files in out_dir
-    (prefix_convergence.png, prefix_knee_extensor_vo2.png), for documents; return their paths."""
+def write_pngs(figures, out_dir: str, prefix: str) -> List[str]:
+    """Figures given as (name, base64 PNG) pairs, as the reports embed them, written as PNG files
+    out_dir/prefix_name.png (for documents); return their paths."""
     os.makedirs(out_dir, exist_ok=True)
     paths = []
-    for name, png in (("convergence", _convergence_figure(doc)), ("knee_extensor_vo2", _vo2_figures(doc)[0])):
+    for name, png in figures:
         path = os.path.join(out_dir, f"{prefix}_{name}.png")
         write_bytes_atomically(path, base64.b64decode(png))
         paths.append(path)
     return paths
+
+
+def write_figures(doc: dict, out_dir: str, prefix: str) -> List[str]:
+    """The report's convergence and knee-extensor VO2 figures as PNG files in out_dir
+    (prefix_convergence.png, prefix_knee_extensor_vo2.png), for documents; return their paths."""
+    return write_pngs((("convergence", _convergence_figure(doc)), ("knee_extensor_vo2", _vo2_figures(doc)[0])),
+                      out_dir, prefix)
 
 
 def _html_table(head, rows) -> str:

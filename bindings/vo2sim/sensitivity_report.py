@@ -11,8 +11,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .files import write_bytes_atomically, write_text_atomically  # noqa: E402
-from .report import _png, describe_search, html_page, image_sections, plot_measured_thigh_vo2  # noqa: E402
+from .files import write_text_atomically  # noqa: E402
+from .report import _png, describe_search, html_page, image_sections, plot_measured_thigh_vo2, write_pngs  # noqa: E402
 
 __all__ = ["write_sensitivity_report"]
 
@@ -106,16 +106,11 @@ def markdown_table(doc: dict) -> str:
     return "\n".join(lines)
 
 
-def write_figures(doc: dict, prefix: str) -> list:
-    """The report's two figures as PNG files PREFIX_knee_range_upper_limit.png and
-    PREFIX_economy.png (for docs/figures); their paths."""
-    import base64
-    paths = []
-    for name, png in (("knee_range_upper_limit", _upper_limit_figure(doc)), ("economy", _economy_figure(doc))):
-        path = f"{prefix}_{name}.png"
-        write_bytes_atomically(path, base64.b64decode(png))
-        paths.append(path)
-    return paths
+def write_figures(doc: dict, out_dir: str, prefix: str) -> list:
+    """The report's two figures as PNG files in out_dir (prefix_knee_range_upper_limit.png,
+    prefix_economy.png), for documents; their paths."""
+    return write_pngs((("knee_range_upper_limit", _upper_limit_figure(doc)), ("economy", _economy_figure(doc))),
+                      out_dir, prefix)
 
 
 def write_sensitivity_report(doc: dict, out_dir: str) -> str:

@@ -149,6 +149,19 @@ def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], convers
             "trials": trials}
 
 
+#: What a documented copy of a results document leaves out: each load's winner series
+#: (optional in the schema; the report remakes it, report.write_report).
+DOCUMENTED_COPY_LEAVES_OUT = ("series",)
+
+
+def compact(doc: dict) -> dict:
+    """A results document without its winners' time series, as docs/ keeps runs: still a valid
+    results document, with the winners' parameters, so a documented rate can be re-simulated."""
+    out = dict(doc)
+    out["loads"] = [{k: v for k, v in load.items() if k not in DOCUMENTED_COPY_LEAVES_OUT} for load in doc["loads"]]
+    return out
+
+
 #: The sampling interval of a load document's winner series (s).
 SERIES_INTERVAL_S = 0.01
 
