@@ -300,3 +300,41 @@ def test_the_least_economical_leg_lacks_the_moment_the_target_motion_needs_near_
     k = next(i for i in range(len(inv.time_s)) if inv.knee_speed_deg_s[i] > 0 and inv.knee_angle_deg[i] == angle)
     assert inv.moment_Nm[k] > capacity
     assert inv.moment_Nm[k] / max(capacity, 1e-12) == pytest.approx(worst["largest_required_to_capacity"], rel=1e-3)
+
+
+DOCS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "docs")
+
+
+def test_documented_sensitivity_table():
+    """docs/sensitivity.md's table of the converged run is docs/data_sensitivity_converged.json's
+    (scripts/sensitivity_table.py), each case's leg is the variant today's code builds, and every
+    case-load's winner, simulated again with that leg, gives the documented VO2 and whether its
+    kinematics are acceptable."""
+    from vo2sim import jsonfile
+    from vo2sim.decomposition import task_for_results
+    from vo2sim.predict.documents import simulate_winner
+    from vo2sim.sensitivity import CASES, case_model
+    from vo2sim.sensitivity_report import markdown_table
+    from vo2sim.study import vo2_from_rates
+    with open(os.path.join(DOCS, "data_sensitivity_converged.json")) as f:
+        data = json.load(f)
+    doc = data["sensitivity"]
+    jsonfile.validate(doc, "sensitivity", "data_sensitivity_converged.json")
+    with open(os.path.join(DOCS, "sensitivity.md")) as f:
+        text = f.read()
+    for line in markdown_table(doc).splitlines():
+        assert line in text, line
+    assert [c["name"] for c in doc["cases"]] == [c.name for c in CASES]
+    base = _core.builtin_data_file("knee/tsianos2016_knee.json")
+    for case, documented in zip(CASES, doc["cases"]):
+        run = data["runs"][case.name]
+        jsonfile.validate(run, "predict_results", case.name)
+        if case.name != "nominal":
+            assert json.loads(run["settings"]["model_json"]) == json.loads(case_model(case, base, doc["economy"]))
+        task = task_for_results(run)
+        for load, want in zip(run["loads"], documented["loads"]):
+            r = simulate_winner(task, load["parameters"], load["load_W"], run["settings"]["num_cycles"])
+            quad = sum(r.per_muscle[c].metabolic_rate_W for c in ("VL", "VI", "VM", "RF"))
+            vo2 = vo2_from_rates(r.metabolic_rate_W, quad, run["vo2_conversion"])[1]
+            assert vo2 == pytest.approx(want["vo2_knee_extensors_L_min"], rel=1e-6), (case.name, load["load_W"])
+            assert bool(r.acceptable) == want["acceptable"], (case.name, load["load_W"])
