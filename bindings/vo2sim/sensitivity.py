@@ -24,7 +24,7 @@ rate E (W); capacity = mean over the angles of the summed moments, cost = mean o
 rates, economy = capacity / cost (N m per W). Each case's model is a variant of the knee model's
 JSON (values changed, sources saying so), carried by the task spec to Dask workers.
 
-    vo2sim sensitivity --out DIR [--preset quick|paper] [--scheduler ADDRESS] [--resume]
+    vo2sim sensitivity --out DIR [--preset quick|converged|reference|paper] [--scheduler ADDRESS] [--resume]
 
 writes DIR/economy.json, DIR/cases/NAME/results.json (one predict run per case, checkpointed per
 generation; a finished case is never redone), DIR/sensitivity.json and DIR/sensitivity.html.
@@ -49,16 +49,27 @@ from .model_variant import MUSCLE_PARAMETERS, base_model_json as _base_model_jso
 from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict
 from .task import QUADRICEPS
 
-__all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "economy_search", "find_extremes",
+__all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "SENSITIVITY_CONVERGED_RESTARTS", "economy_search", "find_extremes",
            "case_model", "model_variant", "moment_capacity", "quadriceps_options", "run_sensitivity"]
 
 SENSITIVITY_LOADS_W = (0.0, 11.0, 23.5)
 SENSITIVITY_FORMAT = "vo2sim.sensitivity"
 PARAMETERS = MUSCLE_PARAMETERS
 
-#: quick: the predict quick preset at the three loads; paper: the study's 10 trials.
+#: The most restarts per load of the sensitivity's ``converged`` preset (predict's has 4). Measured
+#: on the study's 4-restart run (docs/sensitivity.md, "On the converged preset"): the fourth
+#: restarts (population 88) took 28 % of its 211 min of search and changed a case-load's best
+#: acceptable rate by at most 1.27 %, against the 3-20 % the knee range and the economy extremes
+#: move the prediction by (hip flexion's at most 1.5 % is, with or without it, a negligible effect).
+SENSITIVITY_CONVERGED_RESTARTS = 3
+
+#: The predict presets (vo2sim.predict.PRESETS) at the three loads: quick, a smoke run; converged,
+#: with at most SENSITIVITY_CONVERGED_RESTARTS restarts per load; reference; paper, the study's
+#: 10 GA trials.
 SENSITIVITY_PRESETS: Dict[str, PredictSettings] = {
-    name: dataclasses.replace(s, loads_W=SENSITIVITY_LOADS_W) for name, s in PRESETS.items()}
+    name: dataclasses.replace(s, loads_W=SENSITIVITY_LOADS_W,
+                              trials=SENSITIVITY_CONVERGED_RESTARTS if name == "converged" else s.trials)
+    for name, s in PRESETS.items()}
 
 
 @dataclasses.dataclass(frozen=True)

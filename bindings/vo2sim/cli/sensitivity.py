@@ -50,7 +50,7 @@ def _cmd(a) -> None:
 
 def add_parsers(sub) -> None:
     from ..evaluate import DEFAULT_WORKER_TIMEOUT_S
-    from ..sensitivity import CASES, SENSITIVITY_LOADS_W, SENSITIVITY_PRESETS
+    from ..sensitivity import CASES, SENSITIVITY_CONVERGED_RESTARTS, SENSITIVITY_LOADS_W, SENSITIVITY_PRESETS
     P = SENSITIVITY_PRESETS
     loads = ", ".join(f"{x:g}" for x in SENSITIVITY_LOADS_W)
     p = sub.add_parser("sensitivity", help="the study's sensitivity analysis: one input at a time, re-optimized",
@@ -60,7 +60,8 @@ def add_parsers(sub) -> None:
                        formatter_class=HelpFormatter)
     p.add_argument("--out", required=True, help="output directory (sensitivity.json, sensitivity.html, cases/)")
     p.add_argument("--preset", choices=sorted(P), default="quick",
-                   help=f"the vo2sim predict preset of that name (see its --help), at {loads} W")
+                   help=f"the vo2sim predict preset of that name (see its --help), at {loads} W; converged "
+                        f"with at most {SENSITIVITY_CONVERGED_RESTARTS} restarts per load")
     p.add_argument("--cases", default=None, metavar="NAME,NAME,...",
                    help="comma-separated case names (default: all; nominal is always run)")
     p.add_argument("--trials", type=int, default=None,
