@@ -1,6 +1,7 @@
 """vo2sim sensitivity: a zero perturbation reproduces the nominal prediction exactly, the
 economical-configuration search finds the known extremes of a synthetic case, a killed run
 resumes without redoing finished cases, the model variants carry their changes, bad input."""
+import dataclasses
 import json
 import os
 
@@ -305,21 +306,30 @@ def test_the_least_economical_leg_lacks_the_moment_the_target_motion_needs_near_
 DOCS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "docs")
 
 
-def test_documented_sensitivity_table():
-    """docs/sensitivity.md's table of the converged run is docs/data_sensitivity_converged.json's
-    (scripts/sensitivity_table.py), each case's leg is the variant today's code builds, and every
-    case-load's winner, simulated again with that leg, gives the documented VO2 and whether its
-    kinematics are acceptable."""
+@pytest.mark.parametrize("name, restarts", [("data_sensitivity_converged.json", None),
+                                            ("data_sensitivity_converged_4restarts.json", 4)])
+def test_documented_sensitivity_table(name, restarts):
+    """docs/sensitivity.md's tables of the converged runs are the committed copies' (made by
+    scripts/sensitivity_table.py): the sensitivity's converged preset as it stands, and the run
+    with predict's 4 restarts per load. Each case's leg is the variant today's code builds, and
+    every case-load's winner, simulated again with that leg, gives the documented VO2 and whether
+    its kinematics are acceptable."""
     from vo2sim import jsonfile
     from vo2sim.decomposition import task_for_results
     from vo2sim.predict.documents import simulate_winner
     from vo2sim.sensitivity import CASES, case_model
     from vo2sim.sensitivity_report import markdown_table
     from vo2sim.study import vo2_from_rates
-    with open(os.path.join(DOCS, "data_sensitivity_converged.json")) as f:
+    from vo2sim.sensitivity import SENSITIVITY_PRESETS
+    with open(os.path.join(DOCS, name)) as f:
         data = json.load(f)
     doc = data["sensitivity"]
-    jsonfile.validate(doc, "sensitivity", "data_sensitivity_converged.json")
+    jsonfile.validate(doc, "sensitivity", name)
+    want_settings = dataclasses.replace(SENSITIVITY_PRESETS["converged"], trials=restarts or
+                                        SENSITIVITY_PRESETS["converged"].trials)
+    for field in dataclasses.fields(want_settings):
+        if field.name not in ("loads_W", "ga_options"):
+            assert data["runs"]["nominal"]["settings"][field.name] == getattr(want_settings, field.name), field.name
     with open(os.path.join(DOCS, "sensitivity.md")) as f:
         text = f.read()
     for line in markdown_table(doc).splitlines():
