@@ -31,7 +31,6 @@ from vo2sim.study import ERROR_LIMIT_DEG2S, vo2_from_rates
 from vo2sim.task import QUADRICEPS, KneeTask
 
 
-
 class Resimulator:
     """Rates of parameter sets at WINNER_TOLERANCE, each simulated once."""
 

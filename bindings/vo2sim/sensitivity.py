@@ -49,15 +49,15 @@ from .model_variant import MUSCLE_PARAMETERS, base_model_json as _base_model_jso
 from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict
 from .task import QUADRICEPS
 
-__all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "SENSITIVITY_CONVERGED_RESTARTS", "economy_search", "find_extremes",
-           "case_model", "model_variant", "moment_capacity", "quadriceps_options", "run_sensitivity"]
+__all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "SENSITIVITY_CONVERGED_RESTARTS",
+           "economy_search", "find_extremes", "case_model", "model_variant", "moment_capacity", "quadriceps_options", "run_sensitivity"]
 
 SENSITIVITY_LOADS_W = (0.0, 11.0, 23.5)
 SENSITIVITY_FORMAT = "vo2sim.sensitivity"
 PARAMETERS = MUSCLE_PARAMETERS
 
 #: The most restarts per load of the sensitivity's ``converged`` preset (predict's has 4). Measured
-#: on the study's 4-restart run (docs/sensitivity.md, "On the converged preset"): the fourth
+#: on the study's 4-restart run (docs/sensitivity.md, "With four restarts per load"): the fourth
 #: restarts (population 88) took 28 % of its 211 min of search and changed a case-load's best
 #: acceptable rate by at most 1.27 %, against the 3-20 % the knee range and the economy extremes
 #: move the prediction by (hip flexion's at most 1.5 % is, with or without it, a negligible effect).

@@ -13,6 +13,7 @@ from conftest import ROOT
 from vo2sim import Leg, _core, causes
 from vo2sim.model_variant import base_model_json, model_variant
 from vo2sim.predict.documents import read_results
+from vo2sim.task import QUADRICEPS
 
 DOCS = ROOT / "docs"
 DEFAULT_RUNS = DOCS / "data_converged_runs.json"
@@ -150,7 +151,7 @@ def test_documented_causes_table(default_run, same_motions):
         task = task_for_results(run)
         for load, vo2 in zip(run["loads"], documented[name]["vo2_knee_extensors_L_min"]):
             r = simulate_winner(task, load["parameters"], load["load_W"], run["settings"]["num_cycles"])
-            quad = sum(r.per_muscle[c].metabolic_rate_W for c in ("VL", "VI", "VM", "RF"))
+            quad = sum(r.per_muscle[c].metabolic_rate_W for c in QUADRICEPS)
             assert vo2_from_rates(r.metabolic_rate_W, quad, run["vo2_conversion"])[1] == pytest.approx(vo2, rel=1e-6), \
                 (name, load["load_W"])
 

@@ -317,10 +317,10 @@ def test_documented_sensitivity_table(name, restarts):
     from vo2sim import jsonfile
     from vo2sim.decomposition import task_for_results
     from vo2sim.predict.documents import simulate_winner
-    from vo2sim.sensitivity import CASES, case_model
+    from vo2sim.sensitivity import CASES, SENSITIVITY_PRESETS, case_model
     from vo2sim.sensitivity_report import markdown_table
     from vo2sim.study import vo2_from_rates
-    from vo2sim.sensitivity import SENSITIVITY_PRESETS
+    from vo2sim.task import QUADRICEPS
     with open(os.path.join(DOCS, name)) as f:
         data = json.load(f)
     doc = data["sensitivity"]
@@ -344,7 +344,7 @@ def test_documented_sensitivity_table(name, restarts):
         task = task_for_results(run)
         for load, want in zip(run["loads"], documented["loads"]):
             r = simulate_winner(task, load["parameters"], load["load_W"], run["settings"]["num_cycles"])
-            quad = sum(r.per_muscle[c].metabolic_rate_W for c in ("VL", "VI", "VM", "RF"))
+            quad = sum(r.per_muscle[c].metabolic_rate_W for c in QUADRICEPS)
             vo2 = vo2_from_rates(r.metabolic_rate_W, quad, run["vo2_conversion"])[1]
             assert vo2 == pytest.approx(want["vo2_knee_extensors_L_min"], rel=1e-6), (case.name, load["load_W"])
             assert bool(r.acceptable) == want["acceptable"], (case.name, load["load_W"])
