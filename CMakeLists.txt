@@ -23,6 +23,21 @@ if(NOT VO2SIM_SIMBODY_BUILT_WITH_NDEBUG)
   add_compile_definitions($<$<NOT:$<CONFIG:Debug>>:EIGEN_NO_DEBUG>)
 endif()
 
+# A build under sanitizers, for CI (scripts/test_sanitizers.sh), not for use: every target is
+# compiled and linked with them, and the first report ends the program
+# (-fno-sanitize-recover), so a test that triggers one fails.
+set(VO2SIM_SANITIZE "" CACHE STRING "Sanitizers to build with: a list of address and undefined (empty: none)")
+if(VO2SIM_SANITIZE)
+  foreach(s IN LISTS VO2SIM_SANITIZE)
+    if(NOT s MATCHES "^(address|undefined)$")
+      message(FATAL_ERROR "VO2SIM_SANITIZE: invalid sanitizer '${s}' (use address, undefined or both, separated by ';')")
+    endif()
+  endforeach()
+  string(REPLACE ";" "," _vo2sim_sanitizers "${VO2SIM_SANITIZE}")
+  add_compile_options(-fsanitize=${_vo2sim_sanitizers} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${_vo2sim_sanitizers})
+endif()
+
 option(VO2SIM_BUILD_TESTS "Build the C++ tests (ctest)" ON)
 option(VO2SIM_BUILD_PYTHON "Build the pybind11 module" OFF)
 option(VO2SIM_BUILD_EXAMPLES "Build the C++ examples" ON)

@@ -31,6 +31,11 @@ foreach(t IN LISTS VO2SIM_CPP_TESTS)
   if(t STREQUAL test_block_solver OR t STREQUAL test_nested_arrowhead)
     target_link_libraries(${t} PRIVATE Eigen3::Eigen)  # the internal solver's headers use Eigen
   endif()
+  if(VO2SIM_SANITIZE)
+    # Under the sanitizers (a CI job) the tests' own code is compiled unoptimized: it compiles in
+    # about half the time, and the library, where the work is, keeps its optimization.
+    target_compile_options(${t} PRIVATE -O0)
+  endif()
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 

@@ -179,6 +179,13 @@ TEST(KneeExtensionTask, TheThreeIntegratorsAgree) {
         EXPECT_LE(angle, 0.02);
         EXPECT_NEAR(r.metabolicRate_W, cvode.metabolicRate_W, 1e-3 * cvode.metabolicRate_W);
         EXPECT_NEAR(r.movementError_deg2s[0], cvode.movementError_deg2s[0], 1e-3 * cvode.movementError_deg2s[0]);
+        // Each realization counted once: Runge-Kutta-Merson evaluates 5 stages per step attempt
+        // and CPodes at most a few per step (its Newton iterations), so the count lies within
+        // a small multiple of the steps. (Simbody's own count runs on across the restarts at
+        // the stops; summed per segment it once reached more than 200 per step.)
+        EXPECT_GE(r.numRhsEvaluations, integ == KneeExtensionTask::Integrator::RungeKuttaMerson ? 5 * r.numSteps
+                                                                                                : r.numSteps);
+        EXPECT_LE(r.numRhsEvaluations, 20 * r.numSteps);
     }
 }
 

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
@@ -545,7 +546,10 @@ void CvodeSolver::interpolate(double t, double* yout) const {
 }
 
 std::string CvodeSolver::describeFailure(int flag) const {
-    std::string s = CVodeGetReturnFlagName(flag);
+    // CVodeGetReturnFlagName returns a string it allocated, for the caller to free.
+    char* name = CVodeGetReturnFlagName(flag);
+    std::string s = name ? name : ("flag " + std::to_string(flag));
+    std::free(name);
     if (!m_lastMessage.empty()) s += ": " + m_lastMessage;
     return s;
 }

@@ -17,12 +17,19 @@ void KneeExtensionTask::Simulator::integrateSimbody(State& s, const std::vector<
     const System& system = m_system.getSystem();
     const double T = m_system.getModel().getTask().period_s;
     std::unique_ptr<SimTK::Integrator> integ;
-    if (settings.integrator == Integrator::CPodes) integ.reset(new CPodesIntegrator(system));
-    else integ.reset(new RungeKuttaMersonIntegrator(system));
-    integ->setAccuracy(settings.accuracy);
-    if (settings.maxStep_s > 0) integ->setMaximumStepSize(settings.maxStep_s);
-    integ->setReturnEveryInternalStep(false);
-    integ->setInternalStepLimit(int(std::min<long>(settings.maxStepsPerSegment, 1 << 30)));
+    // Simbody's realization count runs on across initialize() (its step count does not): what
+    // this integrator has counted so far is subtracted, so each realization counts once.
+    long realizationsCounted = 0;
+    auto makeIntegrator = [&] {
+        realizationsCounted = 0;
+        if (settings.integrator == Integrator::CPodes) integ.reset(new CPodesIntegrator(system));
+        else integ.reset(new RungeKuttaMersonIntegrator(system));
+        integ->setAccuracy(settings.accuracy);
+        if (settings.maxStep_s > 0) integ->setMaximumStepSize(settings.maxStep_s);
+        integ->setReturnEveryInternalStep(false);
+        integ->setInternalStepLimit(int(std::min<long>(settings.maxStepsPerSegment, 1 << 30)));
+    };
+    makeIntegrator();
     const std::string name = getIntegratorName(settings.integrator);
     auto fail = [&](const std::string& why, const State& st) {
         const Vector& Y = st.getY();
@@ -35,6 +42,10 @@ void KneeExtensionTask::Simulator::integrateSimbody(State& s, const std::vector<
         const double a = seg == 0 ? 0.0 : breaks[seg - 1];
         const double b = breaks[seg];
         setIntervals(s, a, b);
+        // Simbody 3.7's CPodes allocates its vectors anew at every initialize() and frees only
+        // the last set when deleted (CPodeInit, found by LeakSanitizer): a fresh integrator per
+        // segment frees each set. Either way nothing survives the restart.
+        if (seg > 0 && settings.integrator == Integrator::CPodes) makeIntegrator();
         try {
             integ->initialize(s);  // a restart: no history survives the discontinuity
         } catch (const std::exception& e) {
@@ -72,7 +83,8 @@ void KneeExtensionTask::Simulator::integrateSimbody(State& s, const std::vector<
         const double cycles = b / T;
         if (std::fabs(cycles - std::round(cycles)) < 1e-9 && std::round(cycles) >= 1) snaps.push_back(takeSnapshot(s));
         r.numSteps += integ->getNumStepsTaken();
-        r.numRhsEvaluations += integ->getNumRealizations();
+        r.numRhsEvaluations += integ->getNumRealizations() - realizationsCounted;
+        realizationsCounted = integ->getNumRealizations();
         r.numRestarts += 1;
     }
 }
