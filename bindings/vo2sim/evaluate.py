@@ -19,7 +19,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from . import _core
+from . import _core, inputs, jsonfile
 from .reproducibility import fingerprint
 
 __all__ = ["TaskSpec", "LocalEvaluator", "DaskEvaluator", "ClusterLostError", "make_evaluator",
@@ -165,8 +165,7 @@ class DaskEvaluator:
         # Each worker's simulations follow its own libraries' code paths (reproducibility).
         self._numerics = self.client.run(_worker_numerics)
         if spec.model is not None and spec.model_json is None:
-            with open(spec.model) as f:
-                spec = dataclasses.replace(spec, model_json=f.read())
+            spec = dataclasses.replace(spec, model_json=inputs.read_text(spec.model, "model", jsonfile.MAX_BYTES))
         self.spec, self.address = spec, address
         self.worker_timeout_s, self.poll_s = float(worker_timeout_s), float(poll_s)
         _task(spec)  # the same model, parsed here: fail now, not on the workers

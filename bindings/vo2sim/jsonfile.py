@@ -22,7 +22,7 @@ import math
 import os
 from typing import Any, Optional
 
-from . import _core
+from . import _core, inputs
 
 __all__ = ["MAX_BYTES", "MAX_DEPTH", "SCHEMA_DIR", "fail", "parse", "read", "schema", "validate"]
 
@@ -101,13 +101,9 @@ def parse(data, origin: str) -> Any:
 
 
 def read(path: str, what: str = "file") -> Any:
-    """A document from a file (within MAX_BYTES, checked before it is read whole)."""
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_BYTES + 1)
-    except OSError as e:
-        fail(path, "", f"cannot read the {what}: {e.strerror or e}")
-    return parse(data, path)
+    """A document from a regular file (vo2sim.inputs: not a directory, FIFO or device), within
+    MAX_BYTES, checked before it is read whole."""
+    return parse(inputs.read_bytes(path, what, MAX_BYTES), os.fspath(path))
 
 
 @functools.lru_cache(maxsize=None)

@@ -30,6 +30,8 @@ import os
 import xml.etree.ElementTree as ET
 from typing import Any, Dict, List, Optional
 
+from . import _core, inputs
+
 __all__ = ["OsimImportError", "OsimModel", "read_osim"]
 
 
@@ -98,6 +100,10 @@ class _Reader:
     def __init__(self, path: str):
         self.path = os.fspath(path)
         self.unsupported: List[str] = []
+        try:  # a directory, a FIFO (whose read would block) or a device is refused before parsing
+            inputs.check_readable(self.path, "OpenSim model")
+        except _core.DataFileError as e:
+            raise OsimImportError(str(e)) from None
         try:
             tree = ET.parse(self.path)
         except ET.ParseError as e:

@@ -132,7 +132,7 @@ FORMATS = {
                      [(("loads",), []), (("loads", 0, "parameters"), "x"), (("settings",), None),
                       (("settings", "num_cycles"), 2.5), (("vo2_conversion",), None), (("loads", 0), {}),
                       (("loads", 0, "metabolic_rate_W"), "100")]),
-    "baseline": (RESULTS, ["predict", "--compare", "FILE", "--out", "OUT", "--loads", "23.5", "--max-generations",
+    "baseline": (RESULTS, ["predict", "--preset", "quick", "--compare", "FILE", "--out", "OUT", "--loads", "23.5", "--max-generations",
                            "1", "--population-size", "4", "--cycles", "1", "--no-report", "--quiet"],
                  [(("loads",), []), (("loads", 0, "metabolic_rate_W"), None), (("loads", 0, "load_W"), -5)]),
 }
@@ -181,7 +181,7 @@ def test_a_file_beyond_the_size_limit_is_refused_before_it_is_read(tmp_path, lim
 
 # -- checkpoints, trial records and run settings (what --resume reads) ---------------------------
 
-TINY = ["--loads", "23.5", "--trials", "1", "--population-size", "4", "--max-generations", "2", "--cycles", "1",
+TINY = ["--preset", "quick", "--loads", "23.5", "--trials", "1", "--population-size", "4", "--max-generations", "2", "--cycles", "1",
         "--start", "typical", "--no-report", "--quiet"]
 
 
@@ -357,7 +357,8 @@ def test_a_broken_sensitivity_file_is_refused_with_its_name(sensitivity_run, tmp
     (["simulate", "--zero", "--load-W", "1e300"], "invalid load_W = 1e+300"),
     (["predict", "--seed", "50000", "--out", "OUT"], "invalid seed = 50000"),
     (["predict", "--population-size", "100000000", "--out", "OUT"], "invalid population_size = 100000000"),
-    (["predict", "--optimizer", "ga", "--ga-option", "elite_count=-1", "--out", "OUT"], "invalid elite_count = -1"),
+    (["predict", "--preset", "quick", "--optimizer", "ga", "--ga-option", "elite_count=-1", "--out", "OUT"],
+     "invalid elite_count = -1"),
     (["predict", "--worker-timeout-s", "-1", "--scheduler", "tcp://127.0.0.1:9", "--out", "OUT"],
      "invalid worker_timeout_s = -1.0"),
     (["sensitivity", "--cases", "nominal,nominal", "--out", "OUT"], "nominal given more than once"),
@@ -568,3 +569,79 @@ def test_a_boolean_cycle_count_is_refused():
                                         (["--opensim-rounds", "0"], "bench: invalid --opensim-rounds = 0: must be")])
 def test_bench_refuses_empty_repeats_and_batches_by_name(args, named):
     assert_refused(cli("bench", "--no-opensim", "--cycles", "1", "--repeats", "1", *args), named)
+
+
+# -- files that are not files ----------------------------------------------------------------------
+
+def _not_a_file(kind: str, folder: pathlib.Path) -> pathlib.Path:
+    """A path to something vo2sim must refuse to read, made in `folder`."""
+    import os
+    import socket
+    p = folder / kind.replace(" ", "_")
+    if kind == "a FIFO":
+        os.mkfifo(p)  # a blocking read of it would wait for a writer forever
+    elif kind == "a directory":
+        p.mkdir()
+    elif kind == "a device":
+        return pathlib.Path("/dev/zero")  # an endless read
+    elif kind == "a socket":
+        s = socket.socket(socket.AF_UNIX)
+        s.bind(str(p))
+        s.close()
+    elif kind == "a symbolic-link loop":
+        os.symlink(folder / "loop_b", p)
+        os.symlink(p, folder / "loop_b")
+    elif kind == "a missing file":
+        pass
+    elif kind == "a file used as a folder":
+        (folder / "plain").write_text("{}")
+        p = folder / "plain" / "model.json"
+    return p
+
+
+NOT_FILES = {"a FIFO": "FIFO", "a directory": "directory", "a device": "device", "a socket": "socket",
+             "a symbolic-link loop": "symbolic links loop", "a missing file": "does not exist",
+             "a file used as a folder": "a folder on its path is a file"}
+#: Every command-line option that names a file vo2sim reads, beyond FORMATS' (FILE: the path).
+READERS = {**{fmt: args for fmt, (_, args, _) in FORMATS.items()},
+           "OpenSim model": ["bench", "--osim", "FILE", "--repeats", "1", "--json"],
+           "model with an ergometer constant": ["predict", "--preset", "quick", "--model", "FILE", "--ergometer-constant", "2.62",
+                                                "--out", "OUT", "--loads", "23.5", "--max-generations", "1",
+                                                "--population-size", "4", "--cycles", "1", "--no-report"]}
+
+
+#: The readers of the API, one per way a file is opened: the C++ reader, vo2sim.jsonfile,
+#: vo2sim.inputs' text reader and the .osim importer.
+API_READERS = {
+    "C++ reader (KneeModel.load)": lambda p: _core.KneeModel.load(str(p)),
+    "C++ reader (FiberTypeDatabase.load)": lambda p: _core.FiberTypeDatabase.load(str(p)),
+    "Python reader (jsonfile.read)": lambda p: jsonfile.read(str(p), "results"),
+    "text reader (inputs.read_text)": lambda p: vo2sim.inputs.read_text(p, "model", jsonfile.MAX_BYTES),
+    ".osim importer": lambda p: vo2sim.osim.read_osim(p),
+}
+
+
+@pytest.mark.parametrize("kind", list(NOT_FILES))
+@pytest.mark.parametrize("reader", list(API_READERS))
+def test_a_path_that_is_not_a_regular_file_is_refused_with_what_it_is(tmp_path, reader, kind):
+    """A FIFO, a directory, a device, a socket, a symbolic-link loop, a missing file or a path
+    through a file, by every reader: refused at once with its name and what it is (a FIFO or
+    /dev/zero would otherwise hang the read)."""
+    import vo2sim.inputs  # noqa: F401
+    import vo2sim.osim
+    path = _not_a_file(kind, tmp_path)
+    with pytest.raises((_core.DataFileError, vo2sim.osim.OsimImportError)) as e:
+        API_READERS[reader](path)
+    assert str(path) in str(e.value) and NOT_FILES[kind] in str(e.value)
+
+
+@pytest.mark.parametrize("reader", list(READERS))
+def test_a_fifo_given_to_any_command_is_refused_at_once(tmp_path, reader):
+    """Every command-line option that names a file, given a FIFO (whose blocking read would wait
+    forever for a writer): refused within the time bound, naming it, nothing written."""
+    path, out = _not_a_file("a FIFO", tmp_path), tmp_path / "out"
+    p = subprocess.run([sys.executable, "-m", "vo2sim", *[str({"FILE": path, "OUT": out}.get(a, a))
+                                                          for a in READERS[reader]]],
+                       capture_output=True, text=True, timeout=60, preexec_fn=_limits)
+    assert_refused(p, path, "FIFO")
+    assert not out.exists()

@@ -2,11 +2,15 @@
 
 #include "vo2sim/DataFileError.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
+#include <cstring>
 #include <sstream>
 
 namespace vo2sim {
@@ -351,17 +355,54 @@ JsonView parseJson(const std::string& text, const std::string& file) {
     return JsonView(parser.parseDocument(), file, "");
 }
 
+namespace {
+// What a file that is not a regular one is, in words (as vo2sim/inputs.py words it).
+std::string notRegular(mode_t mode) {
+    if (S_ISDIR(mode)) return "it is a directory, not a file";
+    if (S_ISFIFO(mode)) return "it is a FIFO (named pipe), not a regular file";
+    if (S_ISCHR(mode) || S_ISBLK(mode)) return "it is a device, not a regular file";
+    if (S_ISSOCK(mode)) return "it is a socket, not a regular file";
+    return "it is not a regular file";
+}
+
+std::string openProblem(int err) {
+    switch (err) {
+    case ENOENT: return "it does not exist";
+    case ELOOP: return "its symbolic links loop (or nest deeper than the system follows)";
+    case EISDIR: return "it is a directory, not a file";
+    case ENOTDIR: return "a folder on its path is a file";
+    default: return std::strerror(err);
+    }
+}
+
+// Closes the descriptor however the read ends.
+struct FileDescriptor {
+    int fd;
+    ~FileDescriptor() { if (fd >= 0) ::close(fd); }
+};
+}  // namespace
+
 std::string readTextFile(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw DataFileError(path, "", 0, "cannot open file for reading");
+    // Opened non-blocking and checked on the descriptor: a FIFO would otherwise block the
+    // open (and the read) until a writer came, and a file swapped after a check cannot pass.
+    FileDescriptor file{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
+    if (file.fd < 0) throw DataFileError(path, "", 0, "cannot open file for reading: " + openProblem(errno));
+    struct stat st {};
+    if (::fstat(file.fd, &st) != 0) throw DataFileError(path, "", 0, std::string("cannot stat: ") + std::strerror(errno));
+    if (!S_ISREG(st.st_mode)) throw DataFileError(path, "", 0, "cannot open file for reading: " + notRegular(st.st_mode));
     std::string text;
     char buf[1 << 16];
-    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-        text.append(buf, std::size_t(in.gcount()));
+    for (;;) {
+        const ssize_t n = ::read(file.fd, buf, sizeof buf);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            throw DataFileError(path, "", 0, std::string("read error: ") + std::strerror(errno));
+        }
+        if (n == 0) break;
+        text.append(buf, std::size_t(n));
         if (text.size() > kMaxJsonBytes)
             throw DataFileError(path, "", 0, "more than the " + std::to_string(kMaxJsonBytes) + " bytes vo2sim reads");
     }
-    if (in.bad()) throw DataFileError(path, "", 0, "read error (is it a directory?)");
     return text;
 }
 
