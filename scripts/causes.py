@@ -53,8 +53,10 @@ def main(argv=None) -> int:
             print(f"{c.name} [{c.item}; {c.kind}]: {c.change}. Source: {c.source}")
         return 0
     if a.command == "run":
-        causes.run_reoptimized(causes.cause(a.name), a.out, resume=a.resume,
-                               log=open(os.devnull, "w") if a.quiet else sys.stderr)
+        doc = causes.run_reoptimized(causes.cause(a.name), a.out, resume=a.resume,
+                                     log=open(os.devnull, "w") if a.quiet else sys.stderr)
+        from vo2sim.report import write_report
+        write_report(doc, a.out)
         print(os.path.join(a.out, "results.json"))
         return 0
     runs = {}

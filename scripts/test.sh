@@ -9,4 +9,6 @@ cmake --build build/cpp -j "$jobs"
 ctest --test-dir build/cpp --output-on-failure -j "$jobs"
 # The browser and OpenSim checks skip where those tools are missing; here, where install.sh has
 # installed them, a missing one fails instead of passing unchecked.
-VO2SIM_REQUIRE_TOOLS=1 .venv/bin/python -m pytest -q tests/python
+VO2SIM_REQUIRE_TOOLS=1 .venv/bin/python -m pytest -q --durations=25 tests/python
+# The C++ core under AddressSanitizer and UndefinedBehaviorSanitizer (docs/running.md).
+sh scripts/test_sanitizers.sh

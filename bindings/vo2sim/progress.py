@@ -9,7 +9,7 @@ import os
 import time
 from typing import Callable, Optional
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "tell"]
 
 _NO_CUT = 100000  # characters: a status line tqdm never shortens
 
@@ -20,6 +20,15 @@ def _columns(stream) -> int:
         return os.get_terminal_size(stream.fileno()).columns
     except (AttributeError, OSError, ValueError):
         return 0
+
+
+def tell(stream, text: str) -> None:
+    """One line on `stream`, flushed; a stream that fails (a terminal closed under the run) is
+    passed over, as Progress does."""
+    try:
+        print(text, file=stream, flush=True)
+    except OSError:
+        pass
 
 
 class Progress:
@@ -40,6 +49,23 @@ class Progress:
 
     def status(self, text: str) -> None:
         """The current state, e.g. a generation's best: replaces the previous one."""
+        self._quietly(self._status, text)
+
+    def event(self, text: str) -> None:
+        """Something that lasts (a trial finished, a case begun): always printed, on its own line."""
+        self._quietly(self._event, text)
+
+    def _quietly(self, write, text: str) -> None:
+        # A stream that fails (the terminal closed under a run, after its SIGHUP) ends the
+        # display, not the run.
+        if self.stream is None:
+            return
+        try:
+            write(text)
+        except OSError:
+            self._bar, self.stream = None, None
+
+    def _status(self, text: str) -> None:
         if self._bar is not None:
             self._bar.set_description_str(text, refresh=True)
             return
@@ -50,8 +76,7 @@ class Progress:
         else:
             self._pending = text
 
-    def event(self, text: str) -> None:
-        """Something that lasts (a trial finished, a case begun): always printed, on its own line."""
+    def _event(self, text: str) -> None:
         if self._bar is not None:
             self._bar.write(text, file=self.stream)
             return
@@ -60,7 +85,10 @@ class Progress:
     def close(self) -> None:
         """End the status line (on a terminal, it is cleared)."""
         if self._bar is not None:
-            self._bar.close()
+            try:
+                self._bar.close()
+            except OSError:
+                pass
             self._bar = None
 
     def __enter__(self) -> "Progress":

@@ -47,6 +47,8 @@ from .evaluate import DEFAULT_WORKER_TIMEOUT_S, TaskSpec, make_evaluator
 from .files import read_document, record_settings, write_json_atomically
 from .model_variant import MUSCLE_PARAMETERS, base_model_json as _base_model_json, model_variant
 from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict
+from .progress import tell
+from .runguard import guarded_run
 from .task import QUADRICEPS
 
 __all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "SENSITIVITY_CONVERGED_RESTARTS",
@@ -352,13 +354,12 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
                     cases: Sequence[Case] = CASES, resume: bool = False, scheduler: Optional[str] = None,
                     log=sys.stderr, after_case: Optional[Callable[[str], None]] = None,
                     economy: Optional[dict] = None, worker_timeout_s: float = DEFAULT_WORKER_TIMEOUT_S) -> dict:
-    """Every case in out_dir/cases/NAME (a predict run each, same seeds), then sensitivity.json and
-    sensitivity.html; a case whose results.json exists is read, not redone (with ``resume``;
-    without it, an out_dir holding cases is refused)."""
+    """Every case in out_dir/cases/NAME (a predict run each, same seeds), then sensitivity.json,
+    returned (the caller writes the report: vo2sim.sensitivity_report.write_sensitivity_report); a case whose results.json exists is read, not redone (with ``resume``;
+    without it, an out_dir holding cases is refused). The study holds out_dir's lock, and a
+    SIGINT, SIGTERM or SIGHUP stops it at the next checkpoint of its current case
+    (vo2sim.runguard), to be continued with ``resume``."""
     settings.validate()
-    cases_dir = os.path.join(out_dir, "cases")
-    if not resume and os.path.isdir(cases_dir) and os.listdir(cases_dir):
-        raise _core.InvalidParameterError(f"sensitivity: {cases_dir} holds earlier cases; use --resume or another --out")
     names = [c.name for c in cases]
     if "nominal" not in names:
         raise _core.InvalidParameterError("sensitivity: the cases must include nominal (the reference)")
@@ -368,6 +369,16 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
                                           f"given more than once (each case is run once)")
     if scheduler:  # reachable, with a worker, before anything is written (each case connects again)
         make_evaluator(scheduler, TaskSpec(), worker_timeout_s=worker_timeout_s).close()
+    with guarded_run(out_dir, "sensitivity", stream=log) as stop:
+        return _run_cases(out_dir, settings, cases, resume, scheduler, log, after_case, economy, worker_timeout_s,
+                          stop)
+
+
+def _run_cases(out_dir, settings, cases, resume, scheduler, log, after_case, economy, worker_timeout_s,
+               stop) -> dict:
+    cases_dir = os.path.join(out_dir, "cases")
+    if not resume and os.path.isdir(cases_dir) and os.listdir(cases_dir):
+        raise _core.InvalidParameterError(f"sensitivity: {cases_dir} holds earlier cases; use --resume or another --out")
     os.makedirs(cases_dir, exist_ok=True)
     # The settings every finished case was made with: a resume with others would mix them.
     run_doc = {**dataclasses.asdict(settings), "loads_W": list(settings.loads_W), "vo2sim_version": _core.__version__,
@@ -383,7 +394,7 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
         else:
             economy = {}
         if any(c.parameter == "quadriceps" for c in cases) and "most" not in economy:
-            print("sensitivity: searching the quadriceps configurations within the Table 2 ranges", file=log, flush=True)
+            tell(log, "sensitivity: searching the quadriceps configurations within the Table 2 ranges")
             economy = economy_search(base_json)
         write_json_atomically(eco_path, economy)
     results = {}
@@ -393,13 +404,14 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
         if os.path.exists(done) or os.path.exists(failed):
             results[case.name] = (read_document(done, "predict_results", "case's results") if os.path.exists(done)
                                   else read_document(failed, "sensitivity_failed_case", "failed case"))
-            print(f"sensitivity: case {case.name} ({k + 1}/{len(cases)}) already done", file=log, flush=True)
+            tell(log, f"sensitivity: case {case.name} ({k + 1}/{len(cases)}) already done")
         else:
-            print(f"sensitivity: case {case.name} ({k + 1}/{len(cases)}): {case.description}", file=log, flush=True)
+            tell(log, f"sensitivity: case {case.name} ({k + 1}/{len(cases)}): {case.description}")
             spec = TaskSpec(model_json=case_model(case, base_json, economy))
             try:
                 results[case.name] = predict(settings, d, resume=resume and os.path.isdir(d), scheduler=scheduler,
-                                             spec=spec, report=False, log=log, worker_timeout_s=worker_timeout_s)
+                                             spec=spec, log=log, worker_timeout_s=worker_timeout_s,
+                                             stop=stop)
             except _core.IntegrationError as e:
                 if case.name == "nominal":
                     raise
@@ -407,13 +419,12 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
                 # in the new posture) is a result too: recorded, not retried.
                 results[case.name] = {"failed": str(e)}
                 write_json_atomically(failed, results[case.name])
-                print(f"sensitivity: case {case.name} failed: {e}", file=log, flush=True)
+                tell(log, f"sensitivity: case {case.name} failed: {e}")
         if after_case:
             after_case(case.name)
+        stop.check()  # the case is recorded: a signalled study stops here
     doc = _summary(settings, cases, results, economy, time.perf_counter() - t0, base_json)
     write_json_atomically(os.path.join(out_dir, "sensitivity.json"), doc)
-    from .sensitivity_report import write_sensitivity_report
-    write_sensitivity_report(doc, out_dir)
     return doc
 
 

@@ -35,7 +35,7 @@ def test_on_a_terminal_predict_updates_one_line_in_place():
     """vo2sim predict under a pseudo-terminal: each generation rewrites the status line (carriage
     returns, no new lines); the finished trials and the summary are lines of their own."""
     master, slave = pty.openpty()
-    args = [sys.executable, "-m", "vo2sim", "predict", "--loads", "23.5", "--trials", "2", "--optimizer", "cmaes",
+    args = [sys.executable, "-m", "vo2sim", "predict", "--preset", "quick", "--loads", "23.5", "--trials", "2", "--optimizer", "cmaes",
             "--population-size", "4", "--max-generations", "6", "--cycles", "1", "--start", "typical", "--no-report",
             "--out", os.path.join(os.environ.get("TMPDIR", "/tmp"), f"vo2sim-progress-{os.getpid()}")]
     proc = subprocess.Popen(args, stdout=slave, stderr=slave, stdin=subprocess.DEVNULL, close_fds=True)

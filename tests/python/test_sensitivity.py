@@ -38,8 +38,11 @@ def test_the_report_and_json_of_a_run(tmp_path):
     and the nominal values read from the model file; every image of sensitivity.html loads."""
     from conftest import assert_images_load_in_chromium
     up = Case("knee_angle_max_160", "knee_angle_max_deg", 160.0, "upper limit 170 -> 160 deg")
-    run_sensitivity(str(tmp_path), TINY, cases=(NOMINAL, up), log=QUIET)
+    returned = run_sensitivity(str(tmp_path), TINY, cases=(NOMINAL, up), log=QUIET)
+    from vo2sim.sensitivity_report import write_sensitivity_report
+    write_sensitivity_report(returned, str(tmp_path))  # the study returns, the caller writes
     doc = json.loads((tmp_path / "sensitivity.json").read_text())
+    assert doc == json.loads(json.dumps(returned))
     from vo2sim import jsonfile
     jsonfile.validate(doc, "sensitivity", "sensitivity.json")  # its published schema
     for rel, schema in (("economy.json", "sensitivity_economy"), ("run_settings.json", "run_settings"),
@@ -245,6 +248,7 @@ run_sensitivity(sys.argv[1], s, cases=cases, log=open(os.devnull, "w"), resume=l
 """
 
 
+@pytest.mark.slow
 def test_a_run_killed_with_sigkill_inside_a_case_resumes_to_the_same_result(tmp_path):
     """kill -9 in the middle of the second case: the resume keeps the finished case (not redone),
     continues the interrupted one from its last generation, and ends as an uninterrupted run."""

@@ -14,7 +14,9 @@
 Every subcommand documents its options, with units and defaults, in ``--help`` (every parser
 uses common.HelpFormatter; tests/python/test_cli_help.py checks them all); the presets are
 listed by ``vo2sim predict --help``; the JSON summaries are documented in docs/cli.md. Errors
-are reported on stderr as ``vo2sim: error: ...`` with exit status 2 and no partial output files.
+are reported on stderr as ``vo2sim: error: ...`` with exit status 2 and no partial output files;
+a run stopped by SIGINT, SIGTERM or SIGHUP exits with 128 + the signal's number
+(vo2sim.runguard).
 """
 from __future__ import annotations
 
@@ -23,6 +25,8 @@ import sys
 from typing import List, Optional
 
 from .. import _core
+from ..progress import tell  # the last word, unless the terminal is gone (after a SIGHUP)
+from ..runguard import RunStopped
 from . import model as _model
 from . import muscle as _muscle
 from . import numerics as _numerics
@@ -59,8 +63,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     a = parser.parse_args(argv)
     try:
         a.func(a)
+    except RunStopped as e:  # a signal: the checkpoints are whole, a resume continues (docs/running.md)
+        tell(sys.stderr, f"vo2sim: {e}")
+        return e.exit_status
     except (CliError, _core.Vo2simError, ValueError, OSError) as e:
-        print(f"vo2sim: error: {e}", file=sys.stderr)
+        tell(sys.stderr, f"vo2sim: error: {e}")
         return EXIT_USAGE
     return 0
 

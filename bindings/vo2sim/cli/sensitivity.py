@@ -28,6 +28,8 @@ def _cmd(a) -> None:
     check_out_dir(out)
     doc = run_sensitivity(out, s, cases=cases, resume=a.resume, scheduler=a.scheduler,
                           log=sys.stderr if not a.quiet else open(os.devnull, "w"), **worker_timeout(a))
+    from ..sensitivity_report import write_sensitivity_report
+    write_sensitivity_report(doc, out)  # the study returns, the command writes
     if a.json:
         print(dumps({"sensitivity": os.path.join(out, "sensitivity.json"), "report": os.path.join(out, "sensitivity.html"),
                      "cases": [{"name": c["name"], "loads": [{k: l[k] for k in ("load_W", "vo2_knee_extensors_L_min",

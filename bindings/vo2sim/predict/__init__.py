@@ -27,10 +27,11 @@ from .continuation import CONTINUATION_RULE, choose_start, continuation_order, c
     interpolate_parameters
 from .documents import RESULTS_FORMAT
 from .objective import run_trial
-from .pipeline import estimate_remaining_s, predict
-from .settings import MAX_SEED, MAX_TRIALS, PRESETS, STARTS, STRATEGIES, PredictSettings, trial_seed
+from .pipeline import Eta, predict
+from .settings import DEFAULT_PRESET, MAX_SEED, MAX_TRIALS, PRESETS, STARTS, STRATEGIES, PredictSettings, trial_seed
 
-__all__ = ["PredictSettings", "PRESETS", "STARTS", "STRATEGIES", "MAX_SEED", "MAX_TRIALS", "trial_seed", "predict",
+__all__ = ["PredictSettings", "PRESETS", "DEFAULT_PRESET", "STARTS", "STRATEGIES", "MAX_SEED", "MAX_TRIALS",
+           "trial_seed", "predict",
            "run_trial", "choose_start", "continuation_order", "interpolate_parameters", "continuation_rule_fields",
-           "CONTINUATION_RULE", "compare_results", "check_baseline", "COMPARE_TOLERANCES", "estimate_remaining_s",
+           "CONTINUATION_RULE", "compare_results", "check_baseline", "COMPARE_TOLERANCES", "Eta",
            "RESULTS_FORMAT"]
