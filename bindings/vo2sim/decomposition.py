@@ -46,7 +46,7 @@ from .task import QUADRICEPS
 __all__ = ["TermRates", "MuscleDecomposition", "LoadDecomposition", "decompose", "decompose_result",
            "decompose_results", "has_decomposition_loads", "task_for_results", "measured_thigh_vo2",
            "delta_efficiency", "summary_rows", "muscle_rows", "fascicle_rows", "increment_rows", "check_rows",
-           "tolerance_rows",
+           "tolerance_rows", "searched_tolerance",
            "DECOMPOSITION_LOADS_W", "EXCITED_THRESHOLD", "ACTIVE_THRESHOLD", "DECOMPOSITION_TOLERANCE",
            "OUTPUT_INTERVAL_S", "FASCICLE_MUSCLES"]
 
@@ -569,15 +569,20 @@ def check_rows(decs: Sequence[LoadDecomposition]) -> Tuple[List[str], List[List[
     return head, rows
 
 
+def searched_tolerance(doc: dict) -> float:
+    """The CVODE tolerance a results document's search simulated at: its search_tolerance (a
+    converged run's), else its engine's, else the engine's default."""
+    st = doc["settings"]
+    return st.get("search_tolerance") or st.get("task_engine", {}).get("relative_tolerance", task_default_tolerance())
+
+
 def tolerance_rows(doc: dict, task=None, tolerances: Sequence[float] = (DECOMPOSITION_TOLERANCE, 1e-10)
                    ) -> Tuple[List[str], List[List[str]]]:
     """(header, rows): every winner of a results document re-simulated at the tolerance its search
     simulated at (the run's search_tolerance, else its engine's) and at ``tolerances`` (metabolic
     rate in W, movement error in deg^2 s), and the search's rate's shortfall from the tightest."""
     task = task if task is not None else task_for_results(doc)
-    st = doc["settings"]
-    searched = st.get("search_tolerance") or st.get("task_engine", {}).get("relative_tolerance",
-                                                                            task_default_tolerance())
+    searched = searched_tolerance(doc)
     tols = [searched] + [t for t in tolerances if t != searched]
     head = ["load (W)", "the search's rate (W)"] + [f"rate, error at {t:g}" for t in tols] + \
         [f"search's below {tols[-1]:g}"]

@@ -74,7 +74,7 @@ def _population_figure(load: dict) -> str:
     for ax, pop in zip(axes[0], trial["populations"]):
         err = np.array([np.nan if v is None else v for v in pop["movement_error_deg2s"]], dtype=float)
         E = np.array([np.nan if v is None else v for v in pop["metabolic_rate_W"]], dtype=float)
-        ax.axhspan(0, ERROR_LIMIT_DEG2S, color="tab:green", alpha=0.15, label="acceptable (<= 5 deg^2 s)")
+        ax.axhspan(0, ERROR_LIMIT_DEG2S, color="tab:green", alpha=0.15, label=f"acceptable (<= {ERROR_LIMIT_DEG2S:g} deg^2 s)")
         ax.scatter(E, err, s=12, color="tab:blue", label="population")
         ax.scatter([trial["metabolic_rate_W"]], [trial["movement_error_deg2s"]], marker="*", s=160, color="tab:red",
                    label="the trial's result")
@@ -315,10 +315,9 @@ def _decomposition_section(doc: dict, task) -> str:
         return title + f"<p>The decomposition failed: {html.escape(f'{type(e).__name__}: {e}')}</p>"
     by_load = {l["load_W"]: l for l in doc["loads"]}
     reported = [search_rate_W(by_load[min(by_load, key=lambda h: abs(h - d.load_W))]) for d in decs]
-    engine = doc["settings"].get("task_engine", {}).get("relative_tolerance")
-    engine = html.escape(f"{engine:g}" if engine is not None else "the engine default")
+    searched = dc.searched_tolerance(doc)
     parts = [title, f"""<p>Each winner simulated once more at CVODE tolerance {dc.DECOMPOSITION_TOLERANCE:g}
-(the run's was {engine}; both rates are shown), its averaging cycle decomposed: the task's own per-muscle and
+(the run's search simulated at {searched:g}; both rates are shown), its averaging cycle decomposed: the task's own per-muscle and
 per-term integrals (Tsianos 2012 energetics), the split by fibre type from each muscle replayed alone on its
 simulated path length, work from the sampled forces and velocities ({1000 * dc.OUTPUT_INTERVAL_S:g} ms).
 Co-contraction: the metabolic energy a muscle spends while its knee moment opposes the knee's motion. Excited:
@@ -348,8 +347,9 @@ def write_report(doc: dict, out_dir: str, task=None, variants: Sequence[dict] = 
         mid = dict(mid, series=winner_series(r))
     imgs.append((f"Winner at {mid['load_W']:g} W", _pulses_figure(mid)))
     v1, v2 = _vo2_figures(doc, variants)
-    imgs += [("Knee-extensor VO2 against load", v1), ("Pulmonary VO2 rise against load", v2),
-             ("Energy per muscle and per term", _energy_figure(doc))]
+    # The answer first: VO2 against load with the measured data, then the table of loads.
+    answer = [("Knee-extensor VO2 against load", v1), ("Pulmonary VO2 rise against load", v2)]
+    imgs.append(("Energy per muscle and per term", _energy_figure(doc)))
     rows = "".join(
         f"<tr><td>{l['load_W']:g}</td><td>{l['metabolic_rate_W']:.1f}</td><td>{_search_rate(l)}</td>"
         f"<td>{l['quadriceps_metabolic_rate_W']:.1f}</td>"
@@ -365,6 +365,16 @@ def write_report(doc: dict, out_dir: str, task=None, variants: Sequence[dict] = 
                f"found before it and the interpolation between its finished neighbours' winners.</p>") if order else ""
     os.makedirs(out_dir, exist_ok=True)
     page = html_page("vo2sim prediction", f"""<h1>vo2sim: predicted metabolic rate and VO2 in one-leg knee extension</h1>
+{image_sections(answer)}
+<p>Measured points: thigh VO2 from Krustrup, Hellsten &amp; Bangsbo 2004 and Ferguson et al. 2006 (the same
+laboratory and ergometer as the study's Andersen &amp; Saltin 1985 data, other subjects; primary component only at
+30 and 50 W, where a slow component adds).</p>
+<h2>The prediction per load</h2>
+<table><tr><th>load (W)</th><th>leg rate (W)</th><th>the search's leg rate (W)</th><th>quadriceps (W)</th><th>pulmonary VO2 rise (L/min)</th>
+<th>knee-extensor VO2 (L/min)</th><th>movement error (deg^2 s)</th><th>acceptable</th><th>ergometer absorbs (W)</th>
+<th>winning trial's start</th></tr>
+{rows}</table>
+<h2>How it was computed</h2>
 <p>vo2sim {html.escape(doc['vo2sim_version'])}; optimizer {html.escape(s['optimizer'])}, cost {html.escape(s['cost'])},
 {html.escape(search)},
 energetics {html.escape(doc['loads'][0].get('energetics_model', 'tsianos2012'))} (what was minimized and predicted),
@@ -373,16 +383,9 @@ wall time {doc['wall_time_s'] / 60:.1f} min. VO2: pulmonary rise = leg rate / {d
 + {doc['vo2_conversion']['pulmonary_offset_L_min']:g} L/min; knee extensors = quadriceps rate /
 {doc['vo2_conversion']['aerobic_W_per_L_min']:g} + {doc['vo2_conversion']['knee_extensor_resting_L_min']:g} L/min.</p>
 <p>{html.escape(_winner_tolerance_note(doc))}</p>
-<table><tr><th>load (W)</th><th>leg rate (W)</th><th>the search's leg rate (W)</th><th>quadriceps (W)</th><th>pulmonary VO2 rise (L/min)</th>
-<th>knee-extensor VO2 (L/min)</th><th>movement error (deg^2 s)</th><th>acceptable</th><th>ergometer absorbs (W)</th>
-<th>winning trial's start</th></tr>
-{rows}</table>
 {visited}
 <h2>Trials per load</h2>
 {_convergence_table(doc)}
-<p>Measured points: thigh VO2 from Krustrup, Hellsten &amp; Bangsbo 2004 and Ferguson et al. 2006 (the same
-laboratory and ergometer as the study's Andersen &amp; Saltin 1985 data, other subjects; primary component only at
-30 and 50 W, where a slow component adds).</p>
 {_decomposition_section(doc, task)}
 {image_sections(imgs)}""")
     path = os.path.join(out_dir, "report.html")

@@ -10,10 +10,43 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 DATA = ROOT / "tests" / "data"
 
 
-def run_cli(*args, check=False):
-    """Run the vo2sim command line in a subprocess (as a user would)."""
-    proc = subprocess.run([sys.executable, "-m", "vo2sim", *args], capture_output=True, text=True,
-                          cwd=os.getcwd())
+#: The tiers of the suite (pyproject.toml registers them; all run in CI): what a test calls marks
+#: it, so that the marks cannot drift from the code. `slow` is set by hand on the tests measured
+#: above 5 s on 2 cores (`--durations` in scripts/test.sh records them on every run).
+TIER_CALLS = {
+    "external": ("require_opensim(", "opensim_reading(", "assert_images_load_in_chromium("),
+    "cluster": ("LocalCluster(", "_dask("),
+}
+
+
+def _sources(item):
+    """The source of a test and of the fixtures it uses (what it calls, directly or through them)."""
+    import inspect
+    funcs = [getattr(item, "function", None)]
+    info = getattr(item, "_fixtureinfo", None)
+    for defs in (info.name2fixturedefs.values() if info else ()):
+        funcs += [d.func for d in defs]
+    out = []
+    for f in funcs:
+        try:
+            out.append(inspect.getsource(f))
+        except (OSError, TypeError):
+            pass
+    return "\n".join(out)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        src = _sources(item)
+        for mark, calls in TIER_CALLS.items():
+            if any(c in src for c in calls):
+                item.add_marker(getattr(pytest.mark, mark))
+
+
+def run_cli(*args, check=False, **kw):
+    """Run the vo2sim command line in a subprocess (as a user would); `kw` goes to subprocess.run
+    (timeout, cwd, env)."""
+    proc = subprocess.run([sys.executable, "-m", "vo2sim", *map(str, args)], capture_output=True, text=True, **kw)
     if check and proc.returncode != 0:
         raise AssertionError(f"vo2sim {' '.join(args)} failed:\n{proc.stderr}")
     return proc
@@ -61,20 +94,42 @@ def opensim_reading(osim_path, knee: bool = False) -> dict:
     return json.loads(proc.stdout)
 
 
+def run_outcome(path):
+    """What a resumed run must repeat of the uninterrupted one (a predict results.json at
+    `path`): per load, the winner's parameters and rate and every trial's best cost per
+    generation."""
+    import json
+    d = json.loads(open(path).read())
+    return [(l["load_W"], l["parameters"], l["metabolic_rate_W"], [t["best_cost_per_generation"] for t in l["trials"]])
+            for l in d["loads"]]
+
+
+def checkpoint_generation(checkpoint) -> int:
+    """The generation an optimizer checkpoint (a path) records; 0 before it is written."""
+    import json
+    try:
+        return json.loads(checkpoint.read_text())["generation"]
+    except (OSError, ValueError, KeyError):  # not written yet, or mid-replacement
+        return 0
+
+
+def wait_for_generation(checkpoint, generation: int, proc=None, timeout_s: float = 120.0) -> bool:
+    """Wait until `checkpoint` records `generation` (True), or `timeout_s` passes or the process
+    `proc` ends first (False)."""
+    import time
+    deadline = time.time() + timeout_s
+    while time.time() < deadline and (proc is None or proc.poll() is None):
+        if checkpoint_generation(checkpoint) >= generation:
+            return True
+        time.sleep(0.02)
+    return checkpoint_generation(checkpoint) >= generation
+
+
 def kill_at_generation(proc, checkpoint, generation: int = 2, timeout_s: float = 120.0) -> None:
     """SIGKILL ``proc`` once its optimizer checkpoint (a path) records ``generation`` (or after
     ``timeout_s``), and reap it: the kill -9 of the resume tests."""
-    import json
     import signal
-    import time
-    deadline = time.time() + timeout_s
-    while time.time() < deadline:
-        try:
-            if json.loads(checkpoint.read_text())["generation"] >= generation:
-                break
-        except (OSError, ValueError, KeyError):  # not written yet, or mid-replacement
-            pass
-        time.sleep(0.05)
+    wait_for_generation(checkpoint, generation, timeout_s=timeout_s)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
 

@@ -198,6 +198,7 @@ def test_the_causes_figure_draws_each_row_in_its_panel(default_run, same_motions
     plt.close(fig)
 
 
+@pytest.mark.slow
 def test_a_report_of_a_documented_run_draws_the_chosen_variants(tmp_path, default_run, same_motions):
     """scripts/causes.py table ... --report: the committed default run (kept without its winners'
     time series) gets its report, with the winner's series simulated again and the variants."""

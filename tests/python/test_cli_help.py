@@ -149,7 +149,7 @@ def test_predict_help_runs_and_shows_defaults():
     from vo2sim.predict import PRESETS
     text = _run_help("predict")
     assert "--preset {" + ",".join(sorted(PRESETS)) + "}" in text
-    assert "(default: quick)" in text
+    assert "(default: converged)" in text
     assert "default: the preset's (quick 1, " in text               # --trials
     assert "default: the preset's (quick 45, " in text              # --max-generations
     assert "default: 0, every preset's" in text                     # --seed

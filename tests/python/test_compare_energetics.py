@@ -20,7 +20,7 @@ def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("cmp")
     out = {}
     for name, spec in (("tsianos2012", TaskSpec()), ("uchida2016", TaskSpec(established="uchida2016"))):
-        predict(TINY, str(base / name), spec=spec, report=False, log=open(os.devnull, "w"))
+        predict(TINY, str(base / name), spec=spec, log=open(os.devnull, "w"))
         out[name] = base / name
     return base, out
 
@@ -86,7 +86,7 @@ def test_a_model_variant_run_is_priced_on_its_own_leg(tmp_path):
     variant = model_variant(_core.builtin_data_file("knee/tsianos2016_knee.json"), hip_flexion_deg=60.0)
     s = PredictSettings(loads_W=(23.5,), trials=1, optimizer="cmaes", population_size=4, max_generations=1,
                         num_cycles=1, start="typical", sigma0=0.05)
-    predict(s, str(tmp_path / "v"), spec=TaskSpec(model_json=variant), report=False, log=open(os.devnull, "w"))
+    predict(s, str(tmp_path / "v"), spec=TaskSpec(model_json=variant), log=open(os.devnull, "w"))
     doc = compare([read_results(str(tmp_path / "v"))])
     l = doc["runs"][0]["loads"][0]
     assert l["priced_by"]["tsianos2012"]["total_W"] == pytest.approx(l["metabolic_rate_W"], rel=1e-3)

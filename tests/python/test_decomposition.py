@@ -121,3 +121,13 @@ def test_the_report_section_is_there_only_with_the_three_loads(task):
     assert _decomposition_section(_doc(task.typical_parameters(), loads_W=(23.5, 47.0)), task) == ""
     broken = _decomposition_section(_doc([0.5] * 7, loads_W=dc.DECOMPOSITION_LOADS_W), task)
     assert "The decomposition failed" in broken and "parameters shape" in broken
+
+
+@pytest.mark.slow
+def test_the_report_section_names_the_tolerance_the_search_simulated_at(task):
+    """A converged run searches at its own search_tolerance (3e-6), tighter than its engine's
+    (3e-5): the section names the search's."""
+    doc = _doc(task.typical_parameters(), loads_W=dc.DECOMPOSITION_LOADS_W)
+    doc["settings"].update(search_tolerance=3e-6, task_engine={"relative_tolerance": 3e-5})
+    section = _decomposition_section(doc, task)
+    assert "the run's search simulated at 3e-06;" in section and "3e-05" not in section

@@ -38,3 +38,12 @@ def test_required_key_is_required_by_the_loader(path, key):
     del node[key]
     with pytest.raises(vo2sim.DataFileError, match=f'missing key "{key}"'):
         vo2sim.KneeModel.parse(json.dumps(doc, indent=1), "broken.json")
+
+
+def test_the_studys_loads_are_the_built_in_models():
+    """One list of the study's five loads: vo2sim.study.STUDY_LOADS_W (what predict runs by
+    default) is the built-in model file's ergometer.loads_W."""
+    from vo2sim import _core
+    from vo2sim.predict import PredictSettings
+    from vo2sim.study import STUDY_LOADS_W
+    assert tuple(_core.KneeModel.default().ergometer["loads_W"]) == STUDY_LOADS_W == PredictSettings().loads_W

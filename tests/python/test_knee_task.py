@@ -213,6 +213,7 @@ def test_cli_simulate_bad_params_name_the_file_and_key(cli, tmp_path, content, m
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cli_bench_reports_speed_and_accuracy(cli):
     s = json.loads(cli("bench", "--json", "--cycles", "1", "--repeats", "1", "--batch-sets", "2", "--no-opensim",
                        check=True).stdout)
@@ -223,6 +224,7 @@ def test_cli_bench_reports_speed_and_accuracy(cli):
     assert s["opensim_ratio"] is None and s["opensim"]["status"].startswith("skipped")
 
 
+@pytest.mark.slow
 def test_cli_bench_runs_the_opensim_baseline(cli, tmp_path):
     """OpenSim 4.6 runs in a subprocess on the 13 muscles (Thelen 2003: two states each, 26 z)
     of the leg the model file describes (written as a .osim by tests/python/knee_osim.py, with

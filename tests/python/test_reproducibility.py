@@ -17,7 +17,7 @@ from vo2sim import reproducibility as rp
 MACHINE_A = {"OPENBLAS_CORETYPE": "Nehalem", "GLIBC_TUNABLES": ""}
 MACHINE_B = {"OPENBLAS_CORETYPE": "Sandybridge", "GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA"}
 
-TINY = ["predict", "--loads", "23.5", "--trials", "1", "--optimizer", "cmaes", "--population-size", "6",
+TINY = ["predict", "--preset", "quick", "--loads", "23.5", "--trials", "1", "--optimizer", "cmaes", "--population-size", "6",
         "--max-generations", "5", "--cycles", "1", "--start", "typical", "--sigma0", "0.05", "--no-report", "--quiet"]
 
 
@@ -41,6 +41,7 @@ def _costs(doc: dict) -> list:
     return [t["best_cost_per_generation"] for load in doc["loads"] for t in load["trials"]]
 
 
+@pytest.mark.slow
 def test_two_emulated_machines_part_without_pinning_and_agree_with_it(tmp_path):
     native_a = _search(tmp_path, "native_a", MACHINE_A, native=True)
     native_b = _search(tmp_path, "native_b", MACHINE_B, native=True)

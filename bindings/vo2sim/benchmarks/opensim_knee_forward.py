@@ -22,7 +22,7 @@ Setup (the OpenSim side of the comparison in docs/benchmarks.md, "The 13-muscle 
 
 Install: .venv/bin/pip install opensim   (PyPI wheel opensim 4.6, cp311 manylinux)
 Usage:   .venv/bin/python bindings/vo2sim/benchmarks/opensim_knee_forward.py \
-             --osim ../shared/reference/osim/gait2392_thelen2003muscle.osim [--integrator cpodes] [--json]
+             --osim gait2392_thelen2003muscle.osim [--integrator cpodes] [--json]
 
 The reported knee angle uses the study convention: 180 + degrees(knee_angle_r),
 i.e. 180 = full extension, 90 = 90 deg flexion.
@@ -226,7 +226,9 @@ def run(args) -> dict:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--osim", required=True, help="gait2392_thelen2003muscle.osim (from ../shared/reference/osim)")
+    p.add_argument("--osim", required=True,
+                   help="gait2392_thelen2003muscle.osim: gait2392 (Delp et al. 1990) with Thelen 2003 muscles, "
+                        "distributed with OpenSim")
     p.add_argument("--duration-s", type=float, default=1.0, help="simulated time [s]")
     p.add_argument("--excitation", type=float, default=0.2,
                    help="constant excitation of all 13 muscles")

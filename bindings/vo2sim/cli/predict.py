@@ -33,28 +33,32 @@ def _loads(text: str):
         raise CliError(f"--loads {text!r}: expected comma-separated numbers in W, e.g. 0,11,23.5")
 
 
+#: PredictSettings fields whose option has another name, with the option's reading.
+RENAMED_OPTIONS = {"loads_W": ("loads", _loads), "num_cycles": ("cycles", int),
+                   "ga_options": ("ga_option", lambda v: tuple(_ga_option(t) for t in v))}
+#: PredictSettings fields the command line does not set: the presets' own (docs/predict.md).
+PRESET_ONLY = ("refine", "warm_start", "warm_sigma_factor")
+
+
+def settings_overrides(a) -> dict:
+    """The PredictSettings fields given on the command line (every field is an option of the same
+    name, one of RENAMED_OPTIONS, or PRESET_ONLY; a test keeps it so)."""
+    from ..predict import PredictSettings
+    out = {}
+    for f in dataclasses.fields(PredictSettings):
+        if f.name in PRESET_ONLY:
+            continue
+        option, read = RENAMED_OPTIONS.get(f.name, (f.name, lambda v: v))
+        v = getattr(a, option)
+        if v is not None:
+            out[f.name] = read(v)
+    return out
+
+
 def cmd_predict(a):
     from ..evaluate import TaskSpec
     from ..predict import PRESETS, check_baseline, compare_results, predict
-    s = PRESETS[a.preset]
-    overrides = {}
-    if a.loads is not None:
-        overrides["loads_W"] = _loads(a.loads)
-    if a.cycles is not None:
-        overrides["num_cycles"] = a.cycles
-    for name in ("trials", "optimizer", "cost", "energy_weight", "population_size", "max_generations", "seed", "start",
-                 "sigma0", "strategy", "stall_generations", "stall_tolerance", "restart_agreement",
-                 "restart_population_growth", "refine_sigma0", "search_tolerance", "acceptance_margin"):
-        v = getattr(a, name)
-        if v is not None:
-            overrides[name] = v
-    if a.quadriceps_only:
-        overrides["quadriceps_only"] = True
-    if a.ga_option:
-        overrides["ga_options"] = tuple(_ga_option(t) for t in a.ga_option)
-    if a.resting_offset is not None:
-        overrides["resting_offset"] = a.resting_offset
-    s = dataclasses.replace(s, **overrides)
+    s = dataclasses.replace(PRESETS[a.preset], **settings_overrides(a))
     s.validate()
     baseline = None
     if a.compare:
@@ -65,8 +69,10 @@ def cmd_predict(a):
     check_out_dir(out)
     spec = with_ergometer_constant(_task_spec(a.model, a.energetics), a.ergometer_constant)
     doc = predict(s, out, resume=a.resume, scheduler=a.scheduler, spec=spec,
-                  report=not a.no_report, log=sys.stderr if not a.quiet else open(os.devnull, "w"),
-                  **worker_timeout(a))
+                  log=sys.stderr if not a.quiet else open(os.devnull, "w"), **worker_timeout(a))
+    if not a.no_report:  # the pipeline returns, the command writes
+        from ..report import write_report
+        write_report(doc, out, spec.build_task())
     summary = [{k: l[k] for k in ("load_W", "metabolic_rate_W", "vo2_pulmonary_rise_L_min", "vo2_knee_extensors_L_min",
                                   "acceptable")} for l in doc["loads"]]
     if a.json:
@@ -109,11 +115,8 @@ def with_ergometer_constant(spec, text):
     from ..model_variant import base_model_json, model_variant
     base = spec.model_json or base_model_json()
     if spec.model_json is None and spec.model:
-        try:
-            with open(spec.model, encoding="utf-8") as f:
-                base = f.read()
-        except (OSError, UnicodeDecodeError) as e:
-            raise CliError(f"--model {spec.model}: cannot be read: {e}")
+        from .. import inputs, jsonfile
+        base = inputs.read_text(spec.model, "model", jsonfile.MAX_BYTES)
     return dataclasses.replace(spec, model=None, model_json=model_variant(
         base, ergometer_constant=ergometer_constant_value(text), why="--ergometer-constant"))
 
@@ -203,8 +206,9 @@ def add_parsers(sub) -> None:
     from ..evaluate import DEFAULT_WORKER_TIMEOUT_S
     from ..optimize.cmaes import default_population as cmaes_population
     from ..optimize.ga import default_population as ga_population
-    from ..predict import MAX_SEED, PRESETS, STARTS, STRATEGIES
-    from ..study import RESTING_OFFSETS
+    from ..predict import DEFAULT_PRESET, MAX_SEED, PRESETS, STARTS, STRATEGIES
+    from ..predict.documents import WINNER_TOLERANCE
+    from ..study import ERROR_LIMIT_DEG2S, RESTING_OFFSETS
     P = PRESETS
 
     def d(field, show=_show):
@@ -214,7 +218,7 @@ def add_parsers(sub) -> None:
                        description="Optimize the muscle excitations at each load (several trials), pick the "
                                    "lowest-energy acceptable one, convert to VO2; write results.json and report.html. "
                                    "Optimizer settings left out take the --preset's values.", formatter_class=HelpFormatter)
-    p.add_argument("--preset", choices=sorted(P), default="quick",
+    p.add_argument("--preset", choices=sorted(P), default=DEFAULT_PRESET,
                    help=help_text("; ".join(describe_preset(n, s) for n, s in P.items())))
     p.add_argument("--out", required=True, help="output directory (results.json, report.html, checkpoints/)")
     p.add_argument("--loads", default=None, metavar="W,W,...",
@@ -225,8 +229,8 @@ def add_parsers(sub) -> None:
                    help="cmaes: CMA-ES, a local search that suits a good start; ga: the MATLAB-style genetic "
                         "algorithm of the study (" + d("optimizer") + ")")
     p.add_argument("--cost", choices=["constrained", "weighted"], default=None,
-                   help="constrained: acceptable motions (movement error <= 5 deg^2 s per cycle) ranked by "
-                        "metabolic rate, the others behind them by movement error; weighted: the study's movement "
+                   help=f"constrained: acceptable motions (movement error <= {ERROR_LIMIT_DEG2S:g} deg^2 s per cycle) "
+                        "ranked by metabolic rate, the others behind them by movement error; weighted: the study's movement "
                         "error + Ew x metabolic rate, Ew from --energy-weight (" + d("cost") + ")")
     p.add_argument("--energy-weight", type=float, default=None,
                    help="Ew of the weighted cost (deg^2 s per W; " + d("energy_weight") + ")")
@@ -270,13 +274,16 @@ def add_parsers(sub) -> None:
                         + d("refine_sigma0") + ")")
     p.add_argument("--search-tolerance", type=float, default=None, metavar="TOL",
                    help="CVODE's relative and absolute tolerance of the search's simulations (the prediction is "
-                        "re-simulated at 1e-8 in any case; " + d("search_tolerance", _tolerance_text) + ")")
+                        f"re-simulated at {WINNER_TOLERANCE:g} in any case; " + d("search_tolerance", _tolerance_text)
+                        + ")")
     p.add_argument("--acceptance-margin", type=float, default=None, metavar="FRACTION",
-                   help="the search accepts a movement error up to (1 - FRACTION) x 5 deg^2 s, so that the "
-                        "prediction re-simulated at 1e-8 meets the study's 5 (" + d("acceptance_margin") + ")")
+                   help=f"the search accepts a movement error up to (1 - FRACTION) x {ERROR_LIMIT_DEG2S:g} deg^2 s, so "
+                        f"that the prediction re-simulated at {WINNER_TOLERANCE:g} meets the study's "
+                        f"{ERROR_LIMIT_DEG2S:g} (" + d("acceptance_margin") + ")")
     p.add_argument("--cycles", type=int, default=None,
                    help="cycles per simulation from rest, the last averaged (" + d("num_cycles") + ")")
-    p.add_argument("--quadriceps-only", action="store_true", help="12 free parameters, the other muscles unexcited")
+    p.add_argument("--quadriceps-only", action="store_true", default=None,
+                   help="12 free parameters, the other muscles unexcited")
     p.add_argument("--model", default=None, metavar="FILE",
                    help="knee model file (default: the built-in tsianos2016_knee)")
     p.add_argument("--ergometer-constant", default=None, metavar="calibrated|study|C",

@@ -1,22 +1,15 @@
 """``vo2sim simulate`` (one muscle-driven simulation of the knee task) and ``vo2sim bench``
-(the engine's speed and accuracy, against OpenSim 4.6 when it is installed)."""
+(the engine's speed and accuracy, against OpenSim 4.6 when it is installed: measured by
+vo2sim.benchmarks.bench, printed here)."""
 from __future__ import annotations
 
-import json
-import os
-import statistics
-import subprocess
-import sys
-import time
-from typing import Any, Dict, Optional
+from typing import Any, Dict
 
 import numpy as np
 
 from .. import _core
-from .common import CliError, HelpFormatter, dumps, write_atomically
-
-#: The benchmark's excitation set (scripts/models/find_typical_excitation.py).
-TYPICAL_SET = "models/excitations/typical_knee_extension.json"
+from ..study import ERROR_LIMIT_DEG2S
+from .common import HelpFormatter, dumps, write_atomically
 
 
 def _add_task_options(p) -> None:
@@ -73,8 +66,9 @@ def cmd_simulate(a):
         return
     err = r.movement_error_deg2s_per_cycle
     print(f"knee task at {r.ergometer_load_W:g} W, {len(err)} cycles from rest; cycle {r.averaging_cycle} averaged")
+    verdict = "acceptable: <=" if r.acceptable else "not acceptable: >"
     print("  movement error per cycle (deg^2 s): " + ", ".join(f"{e:.2f}" for e in err) +
-          ("  (acceptable: <= 5)" if r.acceptable else "  (not acceptable: > 5)"))
+          f"  ({verdict} {ERROR_LIMIT_DEG2S:g})")
     print(f"  metabolic rate {r.metabolic_rate_W:.2f} W: activation {r.activation_W:.2f}, cross-bridge "
           f"{r.cross_bridge_W:.2f}, recovery {r.recovery_W:.2f}")
     print(f"  ergometer absorbs {r.ergometer_mean_power_W:.2f} W; muscles do {r.musculotendon_work_J:.3f} J per cycle")
@@ -86,199 +80,55 @@ def cmd_simulate(a):
 
 # -- bench -----------------------------------------------------------------------------------------
 
-def _find_osim(explicit: Optional[str]) -> Optional[str]:
-    candidates = [explicit] if explicit else [
-        os.environ.get("VO2SIM_GAIT2392_OSIM", ""),
-        os.path.join("..", "shared", "reference", "osim", "gait2392_thelen2003muscle.osim"),
-        os.path.join(os.path.dirname(__file__), "..", "..", "..", "..", "shared", "reference", "osim",
-                     "gait2392_thelen2003muscle.osim"),
-    ]
-    for c in candidates:
-        if c and os.path.isfile(c):
-            return os.path.abspath(c)
-    if explicit:
-        raise CliError(f"--osim {explicit}: file not found")
-    return None
-
-
-def _opensim_baseline(osim: Optional[str], excitation: float, repeats: int) -> Dict[str, Any]:
-    """OpenSim 4.6 in a subprocess (it bundles its own Simbody); never imported here."""
-    probe = subprocess.run([sys.executable, "-c", "import opensim"], capture_output=True, text=True)
-    if probe.returncode != 0:
-        return {"status": "skipped: the opensim package is not installed (pip install opensim)"}
-    if osim is None:
-        return {"status": "skipped: gait2392_thelen2003muscle.osim not found (give --osim, or set "
-                          "VO2SIM_GAIT2392_OSIM)"}
-    script = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "benchmarks",
-                          "opensim_knee_forward.py")
-    run = subprocess.run([sys.executable, script, "--osim", osim, "--excitation", str(excitation),
-                          "--repeats", str(repeats), "--json"], capture_output=True, text=True)
-    if run.returncode != 0:
-        return {"status": f"failed: {run.stderr.strip()[-400:]}"}
-    d = json.loads(run.stdout)
-    d["status"] = "ok"
-    return d
-
-
-def _timed(f, repeats: int):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = f()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), times, out
-
-
-def _timed_wall_and_cpu(f, repeats: int):
-    """Medians of the wall time and of this thread's CPU time of `repeats` calls of f (s): the
-    CPU time leaves out the waits for a core on a shared machine."""
-    walls, cpus = [], []
-    for _ in range(repeats):
-        t0, c0 = time.perf_counter(), time.thread_time()
-        f()
-        walls.append(time.perf_counter() - t0)
-        cpus.append(time.thread_time() - c0)
-    return statistics.median(walls), statistics.median(cpus)
-
-
-#: The engine's speed bar (issue "Engine throughput", docs/benchmarks.md): real-time factor on one
-#: core on the typical set, and the ratio to OpenSim 4.6 on the same geometry and input.
-SPEED_BAR = {"real_time_factor": 60.0, "opensim_ratio": 100.0}
-
-
 def cmd_bench(a):
-    from ..benchmarks import accuracy
-    from ..task import DEFAULT_SETTINGS, KneeTask
-    if not 1 <= a.repeats <= 1000:
-        raise CliError(f"bench: invalid --repeats = {a.repeats}: must be in [1, 1000]")
-    if not 1 <= a.batch_sets <= 10000:
-        raise CliError(f"bench: invalid --batch-sets = {a.batch_sets}: must be in [1, 10000]")
-    if not 1 <= a.opensim_rounds <= 100:
-        raise CliError(f"bench: invalid --opensim-rounds = {a.opensim_rounds}: must be in [1, 100]")
-    if not 0 <= a.accuracy_sets <= 1000 or not 0 <= a.population <= 1000:
-        raise CliError(f"bench: invalid --accuracy-sets = {a.accuracy_sets} or --population = {a.population}: "
-                       "must be in [0, 1000]")
-    task = KneeTask()
-    p = task.load_parameters(a.params) if a.params is not None else task.typical_parameters()
-    cycles = a.cycles if a.cycles is not None else DEFAULT_SETTINGS["num_cycles"]
-    sim_time = cycles * task.period_s
-    settings = dict(load_W=a.load_W, num_cycles=cycles)
-    repeats = a.repeats
-
-    # 1. One core, the default settings, summaries only.
-    task.simulate(p, output_interval_s=0.0, **settings)  # warm-up: builds the System
-    wall, walls, r = _timed(lambda: task.simulate(p, output_interval_s=0.0, **settings), repeats)
-    # 2. Accuracy (the restated bar): this set against its 1e-9 reference, and the typical set,
-    #    sets drawn from the optimizer's bounds and a first-generation population.
-    single = accuracy.AccuracySets(np.asarray([p]), np.asarray([a.load_W]), ("benchmark set",))
-    own = accuracy.measure(task, single, {"num_cycles": cycles})["sets"][0]
-    half = a.accuracy_sets // 2
-    sets = accuracy.accuracy_sets(task, n_random=half, n_near=a.accuracy_sets - half)
-    pop = accuracy.population(task, size=a.population) if a.population > 1 else None
-    acc = accuracy.measure(task, sets, {}, pop=pop)
-    # 3. Batch throughput on all cores against one core, in this run.
-    n = a.batch_sets
-    P = np.tile(p, (n, 1))
-    P[:, 0::3] = np.clip(P[:, 0::3] * np.linspace(0.9, 1.1, n)[:, None], 0.0, 1.0)
-    w1, _, _ = _timed(lambda: task.simulate_batch(P, threads=1, **settings), 1)
-    wn, _, b = _timed(lambda: task.simulate_batch(P, **settings), 1)
-    cores = os.cpu_count() or 1
-    # 4. OpenSim: the same geometry at constant excitation, against vo2sim on the same input, in
-    #    rounds that alternate the two (vo2sim, then OpenSim's subprocess), so that a change of the
-    #    shared machine's load hits both alike; the ratio is the median of the rounds'.
-    exc = {c: _core.Excitation.constant(a.opensim_excitation) for c in task.muscle_codes}
-    task.simulate(excitations=exc, num_cycles=1, output_interval_s=0.0)
-    osim_path = _find_osim(a.osim)
-    rounds = []
-    for _ in range(a.opensim_rounds if not a.no_opensim else 1):
-        # One simulation runs in this thread, so its thread CPU time is its compute, whatever else
-        # the machine runs.
-        wall_const, cpu_const = _timed_wall_and_cpu(
-            lambda: task.simulate(excitations=exc, num_cycles=1, output_interval_s=0.0), repeats)
-        osim = _opensim_baseline(osim_path, a.opensim_excitation, repeats) if not a.no_opensim else \
-            {"status": "skipped: --no-opensim"}
-        rounds.append((task.period_s / wall_const, task.period_s / cpu_const, osim))
-        if osim.get("status") != "ok":
-            break
-    ok = [r for r in rounds if r[2].get("status") == "ok"]
-    ratios = [v / o["real_time_factor"] for v, _, o in ok]
-    cpu_ratios = [c / o["real_time_factor_cpu"] for _, c, o in ok]
-    # The round of the median ratio stands for the OpenSim run (its details) and vo2sim's rate.
-    k = int(np.argsort(ratios)[len(ratios) // 2]) if ratios else 0
-    rtf_const, _, osim = (ok or rounds)[k]
-    if ok:
-        osim = {**osim, "rounds": len(ok), "ratio_per_round": ratios, "cpu_time_ratio_per_round": cpu_ratios,
-                "vo2sim_real_time_factor_per_round": [v for v, _, _ in ok],
-                "vo2sim_real_time_factor_cpu_per_round": [c for _, c, _ in ok],
-                "real_time_factor_per_round": [o["real_time_factor"] for _, _, o in ok],
-                "real_time_factor_cpu_per_round": [o["real_time_factor_cpu"] for _, _, o in ok]}
-    worst = acc.get("worst", {})
-    out = {
-        "vo2sim_version": _core.__version__,
-        "excitation_set": a.params if a.params is not None else "<built-in " + TYPICAL_SET + ">",
-        "load_W": a.load_W,
-        "simulated_s": sim_time,
-        "settings": {**DEFAULT_SETTINGS, **settings},
-        "wall_time_s_median": wall,
-        "wall_times_s": walls,
-        "real_time_factor": sim_time / wall,
-        "integrator_statistics": r.integrator_statistics,
-        "accuracy": {
-            "reference": accuracy.REFERENCE_SETTINGS,
-            "bar": accuracy.BAR,
-            # The benchmark set itself.
-            "rms_knee_angle_error_deg": own.get("rms_knee_angle_error_deg"),
-            "metabolic_rate_relative_error": own.get("metabolic_rate_relative_error"),
-            "movement_error_relative_error": own.get("movement_error_relative_error"),
-            "metabolic_rate_W": own.get("metabolic_rate_W"),
-            "reference_metabolic_rate_W": own.get("reference_metabolic_rate_W"),
-            # The restated bar, over the sets and the population.
-            "sets": acc["num_sets"], "sets_compared": acc["num_compared"], "sets_failed": acc["num_failed"],
-            "worst": worst,
-            "population": acc.get("population"),
-            "meets": acc["meets"],
-            "meets_bar": acc["meets_bar"],
-            "per_set": acc["sets"],
-        },
-        "batch": {"sets": n, "cores": cores, "wall_time_one_thread_s": w1, "wall_time_all_cores_s": wn,
-                  "throughput_simulated_s_per_wall_s": n * sim_time / wn, "speedup": w1 / wn,
-                  "failed_sets": int(np.sum(~b.ok))},
-        "bar": SPEED_BAR,
-        "opensim": {**osim, "vo2sim_real_time_factor_same_input": rtf_const,
-                    "excitation": a.opensim_excitation},
-        "opensim_ratio": float(statistics.median(ratios)) if ratios else None,
-        # The same from the two simulations' CPU times: what the wall-clock ratio measures on a
-        # quiet machine, and a steadier number on a shared one.
-        "opensim_cpu_time_ratio": float(statistics.median(cpu_ratios)) if cpu_ratios else None,
-    }
+    from ..benchmarks.bench import BenchSettings, run_bench
+    out = run_bench(BenchSettings(
+        params=a.params, load_W=a.load_W, cycles=a.cycles, repeats=a.repeats, batch_sets=a.batch_sets,
+        accuracy_sets=a.accuracy_sets, population=a.population, osim=a.osim,
+        opensim_excitation=a.opensim_excitation, opensim_rounds=a.opensim_rounds, no_opensim=a.no_opensim))
     if a.json:
         print(dumps(out))
         return
-    print(f"vo2sim {out['vo2sim_version']} knee task, {sim_time:g} s at {a.load_W:g} W: "
-          f"real-time factor {out['real_time_factor']:.1f} on one core (bar {SPEED_BAR['real_time_factor']:g})")
-    print(f"  this set against a 1e-9 reference: RMS knee angle {own.get('rms_knee_angle_error_deg', float('nan')):.4f} deg, "
-          f"metabolic rate {100 * own.get('metabolic_rate_relative_error', float('nan')):+.3f} %, movement error "
-          f"{100 * own.get('movement_error_relative_error', float('nan')):.3f} %")
+    _print_bench(out)
+
+
+def _print_bench(out: Dict[str, Any]) -> None:
+    """The bench's results as the table (--json prints the document itself)."""
+    bar, acc, osim = out["bar"], out["accuracy"], out["opensim"]
+    def pct(key):  # a relative error of the benchmark set in %, nan where it was not measured
+        v = acc.get(key)
+        return 100 * v if v is not None else float("nan")
+    rms = acc.get("rms_knee_angle_error_deg")
+    print(f"vo2sim {out['vo2sim_version']} knee task, {out['simulated_s']:g} s at {out['load_W']:g} W: "
+          f"real-time factor {out['real_time_factor']:.1f} on one core (bar {bar['real_time_factor']:g})")
+    print(f"  this set against a 1e-9 reference: RMS knee angle {rms if rms is not None else float('nan'):.4f} deg, "
+          f"metabolic rate {pct('metabolic_rate_relative_error'):+.3f} %, movement error "
+          f"{pct('movement_error_relative_error'):.3f} %")
+    worst = acc.get("worst")
     if worst:
-        pop_text = (f"; population of {acc['population']['size']}: Kendall tau {acc['population']['kendall_tau']:.3f}"
-                    if acc.get("population") else "")
-        print(f"  accuracy bar on {acc['num_compared']} sets: movement error {100 * worst['movement_error_relative_error']:.2f} % "
-              f"(bar 1 % or 0.02 deg^2 s), metabolic rate {100 * worst['metabolic_rate_relative_error']:+.3f} % (bar 0.5 %), "
-              f"RMS knee angle {worst['rms_knee_angle_error_deg']:.3f} deg (bar 0.1){pop_text}: "
+        pop = acc.get("population")
+        pop_text = f"; population of {pop['size']}: Kendall tau {pop['kendall_tau']:.3f}" if pop else ""
+        print(f"  accuracy bar on {acc['sets_compared']} sets: movement error "
+              f"{100 * worst['movement_error_relative_error']:.2f} % (bar 1 % or 0.02 deg^2 s), metabolic rate "
+              f"{100 * worst['metabolic_rate_relative_error']:+.3f} % (bar 0.5 %), RMS knee angle "
+              f"{worst['rms_knee_angle_error_deg']:.3f} deg (bar 0.1){pop_text}: "
               f"{'met' if acc['meets_bar'] else 'NOT met'}")
-    print(f"  batch of {n} on {cores} cores: {out['batch']['throughput_simulated_s_per_wall_s']:.1f} simulated s "
-          f"per wall s, speed-up {out['batch']['speedup']:.2f}")
+    batch = out["batch"]
+    print(f"  batch of {batch['sets']} on {batch['cores']} cores: {batch['throughput_simulated_s_per_wall_s']:.1f} "
+          f"simulated s per wall s, speed-up {batch['speedup']:.2f}")
     if out["opensim_ratio"] is not None:
+        ratios, cpu = osim["ratio_per_round"], osim["cpu_time_ratio_per_round"]
         print(f"  OpenSim 4.6 ({osim['integrator']}, accuracy {osim['accuracy']:g}): real-time factor "
-              f"{osim['real_time_factor']:.2f}; vo2sim on the same input {rtf_const:.1f}: ratio {out['opensim_ratio']:.1f} "
-              f"(median of {len(ratios)} alternating rounds, {min(ratios):.1f}-{max(ratios):.1f}; "
-              f"bar {SPEED_BAR['opensim_ratio']:g}); from CPU times {out['opensim_cpu_time_ratio']:.1f} "
-              f"({min(cpu_ratios):.1f}-{max(cpu_ratios):.1f})")
+              f"{osim['real_time_factor']:.2f}; vo2sim on the same input {osim['vo2sim_real_time_factor_same_input']:.1f}: "
+              f"ratio {out['opensim_ratio']:.1f} (median of {len(ratios)} alternating rounds, "
+              f"{min(ratios):.1f}-{max(ratios):.1f}; bar {bar['opensim_ratio']:g}); from CPU times "
+              f"{out['opensim_cpu_time_ratio']:.1f} ({min(cpu):.1f}-{max(cpu):.1f})")
     else:
         print(f"  OpenSim: {osim['status']}")
 
 
 def add_parsers(sub) -> None:
+    from ..benchmarks.bench import GAIT2392, OSIM_ENVIRONMENT, TYPICAL_SET
     from ..task import DEFAULT_SETTINGS
     p = sub.add_parser("simulate", help="one muscle-driven simulation of the knee task",
                        description="Simulate the knee task from rest with pulse excitations; "
@@ -314,8 +164,8 @@ def add_parsers(sub) -> None:
     p.add_argument("--population", type=int, default=50,
                    help="size of the population whose ranking is compared with the reference's (0: none)")
     p.add_argument("--osim", default=None, metavar="FILE",
-                   help="gait2392_thelen2003muscle.osim for the OpenSim baseline (default: $VO2SIM_GAIT2392_OSIM, "
-                        "else ../shared/reference/osim/gait2392_thelen2003muscle.osim)")
+                   help=f"the OpenSim baseline's model: {GAIT2392} (default: ${OSIM_ENVIRONMENT}; neither: the "
+                        "baseline is skipped)")
     p.add_argument("--opensim-excitation", type=float, default=0.2,
                    help="constant excitation of every muscle in the side-by-side run with OpenSim, 0..1")
     p.add_argument("--opensim-rounds", type=int, default=5,

@@ -2,10 +2,12 @@
 baseline results.json, load by load, within stated tolerances."""
 from __future__ import annotations
 
+import dataclasses
 import json
 from typing import List, Optional, Tuple
 
 from .. import jsonfile
+from .settings import PredictSettings
 
 #: Default tolerances of ``--compare``: relative on rates, absolute on VO2 and movement error.
 COMPARE_TOLERANCES = {"metabolic_rate_W": 0.02, "vo2_L_min": 0.01, "movement_error_deg2s": 1.0}
@@ -21,12 +23,11 @@ CROSS_NUMERICS_TOLERANCES = {"metabolic_rate_W": 0.03, "vo2_L_min": 0.015, "move
 #: What ``compare_results`` reads of each load of a baseline.
 _COMPARED_LOAD_KEYS = ("load_W", "metabolic_rate_W", "vo2_pulmonary_rise_L_min", "vo2_knee_extensors_L_min",
                        "movement_error_deg2s_per_cycle")
-#: Settings that, when they differ from the baseline's, make a difference expected; reported, not failed.
-_COMPARED_SETTINGS = ("loads_W", "trials", "optimizer", "cost", "energy_weight", "quadriceps_only", "population_size",
-                      "max_generations", "seed", "num_cycles", "start", "sigma0", "ga_options",
-                      "established_energetics", "strategy", "stall_generations", "stall_tolerance", "restart_agreement",
-                      "restart_population_growth", "refine_sigma0", "search_tolerance",
-                      "acceptance_margin")
+#: Settings that, when they differ from the baseline's, make a difference expected; reported, not
+#: failed: every PredictSettings field and what the results record of the task (the model's file
+#: or variant text is compared through the leg's ergometer constant and the energetics named).
+_COMPARED_SETTINGS = tuple(f.name for f in dataclasses.fields(PredictSettings)) + (
+    "model", "energetics", "established_energetics", "ergometer_constant")
 
 
 def check_baseline(baseline, source: str = "baseline") -> None:

@@ -212,7 +212,7 @@ def trial_seed(seed: int, load_index: int, trial: int) -> int:
     return seed * (MAX_LOADS * MAX_TRIALS) + load_index * MAX_TRIALS + trial
 
 
-#: ``quick``: the README's main command, about 2 minutes on 2 cores; one CMA-ES trial per load (a
+#: ``quick``: the named smoke run, about 2 minutes on 2 cores; one CMA-ES trial per load (a
 #: local search suits a good start) from the continuation start, for 45 generations of 14
 #: (CMA-ES's default population in 39 dimensions): measured, 4 of the 5 loads reach acceptable
 #: kinematics (docs/predict.md). ``paper``: the study's protocol, 10 random-start trials per load
@@ -233,5 +233,8 @@ PRESETS: Dict[str, PredictSettings] = {
                                  restart_agreement=0.0, restart_population_growth=1.5, refine_sigma0=0.02),
     "paper": PredictSettings(trials=10, optimizer="ga", max_generations=100),
 }
+#: What ``vo2sim predict`` runs without --preset: the answer to trust (every load acceptable at
+#: 1e-8, docs/predict.md), not the smoke run.
+DEFAULT_PRESET = "converged"
 
 
