@@ -27,10 +27,19 @@ def whole(tmp_path_factory):
     return run_outcome(out / "results.json")
 
 
+def _default_signals():
+    # The run starts with the dispositions a terminal gives it, whatever the test runner's: a
+    # runner started under nohup ignores SIGHUP, its children inherit that, and vo2sim keeps an
+    # ignored signal ignored (vo2sim.runguard), as a user's nohup asks.
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(s, signal.SIG_DFL)
+
+
 def _start(out, generations=GENERATIONS, quiet=True):
     args = [a for a in RUN if quiet or a != "--quiet"]
     return subprocess.Popen([sys.executable, "-m", "vo2sim", *args, "--max-generations", str(generations),
-                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                             "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_signals)
 
 
 # -- one live run per directory --------------------------------------------------------------------
