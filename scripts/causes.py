@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The candidate causes of docs/validity.md, each a variant of the default prediction
-(vo2sim.causes).
+(vo2sim.analyses.causes).
 
     .venv/bin/python scripts/causes.py list
     .venv/bin/python scripts/causes.py run NAME --out DIR [--resume] [--quiet]
@@ -21,7 +21,8 @@ import argparse
 import os
 import sys
 
-from vo2sim import causes, jsonfile
+from vo2sim import jsonfile
+from vo2sim.analyses import causes
 from vo2sim.files import write_json_atomically
 from vo2sim.predict.documents import compact, read_results
 
@@ -55,7 +56,7 @@ def main(argv=None) -> int:
     if a.command == "run":
         doc = causes.run_reoptimized(causes.cause(a.name), a.out, resume=a.resume,
                                      log=open(os.devnull, "w") if a.quiet else sys.stderr)
-        from vo2sim.report import write_report
+        from vo2sim.reports.report import write_report
         write_report(doc, a.out)
         print(os.path.join(a.out, "results.json"))
         return 0
@@ -77,9 +78,10 @@ def main(argv=None) -> int:
         causes.write_table(table, a.json)
     names = [n for n in a.variants.split(",") if n] or None
     if a.figure:
-        causes.plot_table(table, a.figure, names)
+        from vo2sim.reports.causes_figure import plot_table
+        plot_table(table, a.figure, names)
     if a.report:
-        from vo2sim.report import write_report
+        from vo2sim.reports.report import write_report
         rows = [r for r in table["rows"] if r["name"] != "default" and (names is None or r["name"] in names)]
         print(write_report(read_results(a.default, a.run), a.report, variants=rows))
     return 0

@@ -6,7 +6,7 @@
 RESULTS.json: a results.json of vo2sim predict, or docs/data_converged_runs.json (its run K,
 default 0: the seed-0 run of docs/predict.md, "Converged predictions").
 
-Re-simulates each winner (vo2sim.decomposition.decompose_results: CVODE tolerance 1e-8, each
+Re-simulates each winner (vo2sim.analyses.decomposition.decompose_results: CVODE tolerance 1e-8, each
 muscle replayed for the split by fibre type) and prints the Markdown tables of docs/validity.md:
 the winners' quadriceps pulses, every winner's rate at the run's tolerance and tighter, the
 summary with the three loads, what each step up in load adds, the fascicle ranges of the
@@ -19,10 +19,10 @@ import argparse
 import dataclasses
 import sys
 
-from vo2sim import decomposition as dc
+from vo2sim.analyses import decomposition as dc
 from vo2sim import InvalidParameterError
 from vo2sim.files import write_json_atomically
-from vo2sim.predict.documents import read_results, search_rate_W
+from vo2sim.predict.documents import read_results, search_rate_W, task_for_results
 
 
 def markdown(head, rows) -> str:
@@ -35,7 +35,7 @@ def markdown(head, rows) -> str:
 def pulse_rows(doc: dict, codes=dc.FASCICLE_MUSCLES):
     """(header, rows): the winners' pulses of `codes` (amplitude, onset phase s, duration s), the
     largest amplitude of the other muscles, and the reported rate and knee-extensor VO2."""
-    task = dc.task_for_results(doc)
+    task = task_for_results(doc)
     head = ["load (W)"] + list(codes) + ["other muscles' largest amplitude", "reported rate (W)",
                                          "knee-extensor VO2 (L/min)"]
     rows = []

@@ -8,7 +8,7 @@ the human data points, and isometric energy rate against excitation.
 import argparse
 import pathlib
 
-from vo2sim.figures import energetics
+from vo2sim.reports.figures import energetics
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

@@ -8,7 +8,7 @@ operating ranges, and the task's inverse dynamics at the study's loads.
 import argparse
 import pathlib
 
-from vo2sim.figures import knee
+from vo2sim.reports.figures import knee
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

@@ -3,13 +3,13 @@
 
     .venv/bin/python scripts/draw_muscle_curves.py [--out docs/figures]
 
-The figures are computed through the model (vo2sim.figures.muscle_curves); see
+The figures are computed through the model (vo2sim.reports.figures.muscle_curves); see
 docs/muscle_model.md for what each one shows.
 """
 import argparse
 import pathlib
 
-from vo2sim.figures import muscle_curves
+from vo2sim.reports.figures import muscle_curves
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

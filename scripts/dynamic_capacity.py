@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The quadriceps' dynamic moment capacity against the target motion's need (docs/validity.md,
-"47 W under the calibrated ergometer"): vo2sim.sensitivity.dynamic_moment_capacity for the built-in
+"47 W under the calibrated ergometer"): vo2sim.analyses.sensitivity.dynamic_moment_capacity for the built-in
 leg with the ergometer law's constant calibrated and as the study gives it, and with the
 quadriceps tendons' other reading (L0T = the file's tendon length), as a Markdown table, and each
 muscle at the binding sample of the calibrated law at 47 W.
@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 
 from vo2sim.model_variant import base_model_json, model_variant
-from vo2sim.sensitivity import dynamic_moment_capacity
+from vo2sim.analyses.sensitivity import dynamic_moment_capacity
 from vo2sim.task import QUADRICEPS
 
 VARIANTS = (

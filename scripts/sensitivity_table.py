@@ -3,7 +3,7 @@
 
     .venv/bin/python scripts/sensitivity_table.py DIR [--save-runs RUNS.json] [--figures PREFIX]
 
-Prints the Markdown table (vo2sim.sensitivity_report.markdown_table) of DIR/sensitivity.json;
+Prints the Markdown table (vo2sim.reports.sensitivity_report.markdown_table) of DIR/sensitivity.json;
 --save-runs writes that document with every case's results.json (without the winners' time
 series) beside it, the committed copy that test_documented_sensitivity_table re-simulates;
 --figures writes PREFIX_knee_range_upper_limit.png and PREFIX_economy.png.
@@ -16,7 +16,7 @@ import sys
 
 from vo2sim.files import read_document, write_json_atomically
 from vo2sim.predict.documents import compact, read_results
-from vo2sim.sensitivity_report import markdown_table, write_figures
+from vo2sim.reports.sensitivity_report import markdown_table, write_figures
 
 
 def main(argv=None) -> int:

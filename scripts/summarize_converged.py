@@ -26,15 +26,15 @@ import sys
 
 from vo2sim.files import read_document, write_json_atomically
 from vo2sim.predict.documents import WINNER_TOLERANCE, compact, search_rate_W, simulate_winner
-from vo2sim.report import write_figures
+from vo2sim.reports.report import write_figures
 from vo2sim.study import ERROR_LIMIT_DEG2S, vo2_from_rates
-from vo2sim.decomposition import spec_for_results, task_for_results
+from vo2sim.predict.documents import spec_for_results, task_for_results
 from vo2sim.task import QUADRICEPS
 
 
 class Resimulator:
     """Rates of parameter sets at WINNER_TOLERANCE, each simulated once, with the leg of the run
-    that found them (vo2sim.decomposition.spec_for_results)."""
+    that found them (vo2sim.predict.documents.spec_for_results)."""
 
     def __init__(self, num_cycles: int):
         self.num_cycles, self._memo = num_cycles, {}

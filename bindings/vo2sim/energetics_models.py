@@ -147,8 +147,8 @@ class TaskEnergetics:
     terms_W: Dict[str, Dict[str, float]]
 
 
-def _cycle_mean(t: np.ndarray, y: np.ndarray, window) -> float:
-    from .leg import _cycle_mean as mean_over_samples
+def cycle_mean(t: np.ndarray, y: np.ndarray, window) -> float:
+    from .leg import cycle_mean as mean_over_samples
     m = (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
     return mean_over_samples(t[m], np.asarray(y)[m])
 
@@ -194,11 +194,11 @@ def evaluate_task_result(task, result, models=MODELS, excitation: str = "active_
                                   slow_twitch_ratio=p.slow_fraction, mass_kg=mass)
         for m in models:
             rates = compute(m, states, props, **options)
-            mean = _cycle_mean(t, rates.total_W, window)
+            mean = cycle_mean(t, rates.total_W, window)
             per[m][code] = mean
             total[m] += mean
             for f in dataclasses.fields(rates):
                 v = getattr(rates, f.name)
                 if f.name.endswith("_W") and v is not None:
-                    terms[m][f.name] = terms[m].get(f.name, 0.0) + _cycle_mean(t, v, window)
+                    terms[m][f.name] = terms[m].get(f.name, 0.0) + cycle_mean(t, v, window)
     return TaskEnergetics(window_s=window, total_W=total, per_muscle_W=per, terms_W=terms)

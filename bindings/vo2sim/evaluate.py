@@ -23,7 +23,7 @@ from . import _core, inputs, jsonfile
 from .reproducibility import fingerprint
 
 __all__ = ["TaskSpec", "LocalEvaluator", "DaskEvaluator", "ClusterLostError", "make_evaluator",
-           "DEFAULT_WORKER_TIMEOUT_S"]
+           "DEFAULT_WORKER_TIMEOUT_S", "task_for_spec"]
 
 #: How long a run waits for a worker (at connection, and whenever none is left) before it gives
 #: up with ClusterLostError (predict and sensitivity --worker-timeout-s).
@@ -50,10 +50,10 @@ class TaskSpec:
 
     def knee_model(self) -> "_core.KneeModel":
         """The knee model this spec describes (model_json, else the model file, else the built-in)."""
-        from .leg import _load_model
+        from .leg import load_model
         if self.model_json is not None:
             return _core.KneeModel.parse(self.model_json, "<model variant>")
-        return _load_model(self.model)
+        return load_model(self.model)
 
     def ergometer_constant(self) -> float:
         """The ergometer law's constant this spec's leg uses (its file's number, or the one
@@ -69,16 +69,17 @@ class TaskSpec:
 _TASKS: Dict[TaskSpec, object] = {}
 
 
-def _task(spec: TaskSpec):
-    # One KneeTask per process and spec (building one takes milliseconds; reusing it keeps
-    # its per-thread Systems).
+def task_for_spec(spec: TaskSpec):
+    """The KneeTask `spec` describes, one per process and spec (building one takes milliseconds;
+    reusing it keeps its per-thread Systems): the evaluators' cache, shared by everything in the
+    process that simulates a spec's leg."""
     if spec not in _TASKS:
         _TASKS[spec] = spec.build_task()
     return _TASKS[spec]
 
 
 def _run_chunk(spec: TaskSpec, P: np.ndarray, settings: dict, threads: Optional[int]) -> dict:
-    b = _task(spec).simulate_batch(P, threads=threads, **settings)
+    b = task_for_spec(spec).simulate_batch(P, threads=threads, **settings)
     est = spec.established is not None
     return {"movement_error": b.movement_error_deg2s_per_cycle,
             "metabolic_rate_W": b.established_metabolic_rate_W if est else b.metabolic_rate_W,
@@ -98,7 +99,7 @@ class LocalEvaluator:
 
     def __init__(self, spec: TaskSpec = TaskSpec(), threads: Optional[int] = None):
         self.spec, self.threads = spec, threads
-        _task(spec)  # fail now on a bad model or energetics set
+        task_for_spec(spec)  # fail now on a bad model or energetics set
 
     def __call__(self, P: np.ndarray, settings: dict) -> dict:
         return _run_chunk(self.spec, np.asarray(P, dtype=float), settings, self.threads)
@@ -168,7 +169,7 @@ class DaskEvaluator:
             spec = dataclasses.replace(spec, model_json=inputs.read_text(spec.model, "model", jsonfile.MAX_BYTES))
         self.spec, self.address = spec, address
         self.worker_timeout_s, self.poll_s = float(worker_timeout_s), float(poll_s)
-        _task(spec)  # the same model, parsed here: fail now, not on the workers
+        task_for_spec(spec)  # the same model, parsed here: fail now, not on the workers
 
     def _workers(self) -> dict:
         return self.client.scheduler_info().get("workers", {})

@@ -30,7 +30,7 @@ __all__ = ["Leg", "MuscleGeometry", "LegGeometry", "InverseDynamicsResult", "tar
 ModelSpec = Union[None, str, os.PathLike, "_core.KneeModel"]
 
 
-def _load_model(spec: ModelSpec) -> "_core.KneeModel":
+def load_model(spec: ModelSpec) -> "_core.KneeModel":
     if spec is None:
         return _core.KneeModel.default()
     if isinstance(spec, _core.KneeModel):
@@ -131,7 +131,7 @@ class Leg:
 
     def __init__(self, model: ModelSpec = None, *, hip_flexion_deg: Optional[float] = None,
                  thigh_elevation_deg: Optional[float] = None):
-        base = _load_model(model)
+        base = load_model(model)
         self.model = base.with_posture(
             hip_flexion_rad=None if hip_flexion_deg is None else math.radians(hip_flexion_deg),
             thigh_elevation_rad=None if thigh_elevation_deg is None else math.radians(thigh_elevation_deg))
@@ -228,7 +228,7 @@ def _passive_length(core, lmt: float) -> float:
         return math.nan
 
 
-def _cycle_mean(t: np.ndarray, y: np.ndarray) -> float:
+def cycle_mean(t: np.ndarray, y: np.ndarray) -> float:
     """Mean over one cycle sampled at t[0]..t[-1] (trapezoid)."""
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)) / (t[-1] - t[0]))
 
@@ -242,8 +242,8 @@ def _inverse_result(r: dict, load: float) -> InverseDynamicsResult:
         inertial_moment_Nm=r["inertial_moment_Nm"], gravity_moment_Nm=r["gravity_moment_Nm"],
         ergometer_moment_Nm=r["ergometer_moment_Nm"], joint_power_W=p,
         ergometer_force_N=r["ergometer_force_N"], ergometer_power_W=r["ergometer_power_W"],
-        mean_positive_power_W=_cycle_mean(t, np.maximum(p, 0)),
-        mean_negative_power_W=_cycle_mean(t, np.minimum(p, 0)),
-        mean_joint_power_W=_cycle_mean(t, p),
-        ergometer_mean_power_W=_cycle_mean(t, r["ergometer_power_W"]),
+        mean_positive_power_W=cycle_mean(t, np.maximum(p, 0)),
+        mean_negative_power_W=cycle_mean(t, np.minimum(p, 0)),
+        mean_joint_power_W=cycle_mean(t, p),
+        ergometer_mean_power_W=cycle_mean(t, r["ergometer_power_W"]),
         peak_extension_moment_Nm=float(np.max(r["moment_Nm"])))

@@ -1,5 +1,5 @@
 """Variants of a knee model file: the same JSON with chosen values replaced, each new value's
-source saying why (``vo2sim sensitivity``'s cases, ``vo2sim.causes``' re-optimized variants).
+source saying why (``vo2sim sensitivity``'s cases, ``vo2sim.analyses.causes``' re-optimized variants).
 A variant travels as JSON text (``TaskSpec.model_json``), so a Dask worker rebuilds the same
 model, and a results file records it."""
 from __future__ import annotations

@@ -33,7 +33,7 @@ EnergeticsSpec = Union[str, os.PathLike, "_core.Tsianos2012Energetics", None]
 FiberTypesSpec = Union[str, os.PathLike, "_core.FiberTypeDatabase", None]
 
 
-def _load_energetics(spec: EnergeticsSpec) -> "_core.Tsianos2012Energetics":
+def load_energetics(spec: EnergeticsSpec) -> "_core.Tsianos2012Energetics":
     if spec is None:
         return _core.Tsianos2012Energetics.default()
     if isinstance(spec, _core.Tsianos2012Energetics):
@@ -170,7 +170,7 @@ class Muscle:
                             recovery=recovery, velocity_normalization=velocity_normalization,
                             include_basal=bool(include_basal))
         self._core = _core.Tsianos2012Muscle(
-            p, fiber_types=_load_fiber_types(fiber_types), energetics=_load_energetics(energetics),
+            p, fiber_types=_load_fiber_types(fiber_types), energetics=load_energetics(energetics),
             **self.options)
 
     @classmethod

@@ -136,14 +136,14 @@ class KneeTask:
                  activation_scaling: str = "af_at_optimal_length", lengthening: str = "from_coefficients",
                  recovery: str = "instantaneous", velocity_normalization: str = "from_coefficients",
                  include_basal: bool = False, established_energetics: Optional[str] = None):
-        from .leg import _load_model
-        from .muscle import _load_energetics
+        from .leg import load_model
+        from .muscle import load_energetics
         if not is_integer(units_per_fiber_type):  # its range is the core's
             raise _core.InvalidParameterError(f"knee task: invalid units_per_fiber_type = {units_per_fiber_type!r}: "
                                               f"must be an integer")
-        self.model = _load_model(model)
+        self.model = load_model(model)
         self._core = _core.KneeExtensionTask(
-            self.model, _load_energetics(energetics), recruitment, int(units_per_fiber_type), activation_scaling,
+            self.model, load_energetics(energetics), recruitment, int(units_per_fiber_type), activation_scaling,
             lengthening, recovery, velocity_normalization, include_basal, established_energetics or "")
         self.established_energetics: Optional[str] = established_energetics or None
         self.muscle_codes: Tuple[str, ...] = tuple(self._core.muscle_codes)

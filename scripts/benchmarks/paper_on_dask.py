@@ -36,7 +36,7 @@ from vo2sim import KneeTask
 from vo2sim.evaluate import DaskEvaluator, LocalEvaluator
 from vo2sim.files import write_json_atomically
 from vo2sim.predict import PRESETS
-from vo2sim.predict.objective import _trial_bounds
+from vo2sim.predict.objective import trial_bounds
 
 DOCS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "docs")
 LOAD_W = 23.5
@@ -45,7 +45,7 @@ CORES = 64
 
 def populations(task, size: int, batches: int, winner: np.ndarray, seed: int = 0):
     """(kind, population) pairs: uniform in the box (the GA's first generation) and near the winner."""
-    b = _trial_bounds(task, PRESETS["paper"])
+    b = trial_bounds(task, PRESETS["paper"])
     lo, hi = np.asarray(b.lower), np.asarray(b.upper)
     rng = np.random.default_rng(seed)
     out = [("first generation", lo + (hi - lo) * rng.random((size, len(lo)))) for _ in range(batches)]

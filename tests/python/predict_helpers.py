@@ -5,7 +5,7 @@ import os
 import pytest
 
 from vo2sim.predict import PredictSettings, predict
-from vo2sim.report import write_report
+from vo2sim.reports.report import write_report
 
 
 TINY = PredictSettings(loads_W=(0.0, 23.5), trials=2, optimizer="cmaes", population_size=4, max_generations=2,

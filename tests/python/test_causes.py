@@ -1,4 +1,4 @@
-"""The candidate causes of docs/validity.md (vo2sim.causes): each variant's own number checked
+"""The candidate causes of docs/validity.md (vo2sim.analyses.causes): each variant's own number checked
 against a computation written here, the same-motion variants on the committed default run, the
 table's bookkeeping, and the documented table (docs/data_causes.json) re-made by the code."""
 import csv
@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from vo2sim import Leg, _core, causes
+from vo2sim import Leg, _core
+from vo2sim.analyses import causes
 from vo2sim.model_variant import base_model_json, model_variant
 from vo2sim.predict.documents import WINNER_RATE_ACCURACY, read_results
 from vo2sim.task import QUADRICEPS
@@ -135,7 +136,7 @@ def test_documented_causes_table(default_run, same_motions):
     the code computes today: the conversion and same-motion rows from the committed default run,
     and each re-optimized row's winners (docs/data_causes_runs.json) simulated again with their
     own model and set give its documented VO2."""
-    from vo2sim.decomposition import task_for_results
+    from vo2sim.predict.documents import task_for_results
     from vo2sim.predict.documents import simulate_winner
     from vo2sim.study import vo2_from_rates
     doc = json.loads((DOCS / "data_causes.json").read_text())
@@ -180,7 +181,8 @@ def test_a_reoptimized_energetics_cause_changes_the_set_only():
 def test_the_causes_figure_draws_each_row_in_its_panel(default_run, same_motions):
     import matplotlib.pyplot as plt
     table = causes.causes_table(default_run, {}, same_motions)
-    fig = causes.table_figure(table)
+    from vo2sim.reports.causes_figure import table_figure
+    fig = table_figure(table)
     left, right = fig.axes
     drawn = {ax: {line.get_label(): line for line in ax.get_lines() if not line.get_label().startswith("_")}
              for ax in (left, right)}
@@ -202,7 +204,7 @@ def test_the_causes_figure_draws_each_row_in_its_panel(default_run, same_motions
 def test_a_report_of_a_documented_run_draws_the_chosen_variants(tmp_path, default_run, same_motions):
     """scripts/causes.py table ... --report: the committed default run (kept without its winners'
     time series) gets its report, with the winner's series simulated again and the variants."""
-    from vo2sim.report import write_report
+    from vo2sim.reports.report import write_report
     table = causes.causes_table(default_run, {}, same_motions)
     rows = [r for r in table["rows"] if r["name"] == "offset_thigh_baseline"]
     (tmp_path / "r").mkdir()

@@ -122,7 +122,7 @@ def test_predict_preset_driven_defaults_come_from_the_presets(flag, field):
 
 
 def test_sensitivity_preset_driven_defaults_come_from_its_presets():
-    from vo2sim.sensitivity import SENSITIVITY_PRESETS
+    from vo2sim.analyses.sensitivity import SENSITIVITY_PRESETS
     text = _flat(_option("vo2sim sensitivity", "--trials").help)
     assert "default: the preset's (" + ", ".join(f"{n} {s.trials}" for n, s in SENSITIVITY_PRESETS.items()) + ")" \
         in text

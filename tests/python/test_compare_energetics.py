@@ -7,7 +7,8 @@ import os
 import pytest
 
 from conftest import assert_images_load_in_chromium, run_cli
-from vo2sim.compare_energetics import ALL_MODELS, compare, read_results, write_comparison_report
+from vo2sim.analyses.compare_energetics import ALL_MODELS, compare, read_results
+from vo2sim.reports.energetics_report import write_comparison_report
 from vo2sim.evaluate import TaskSpec
 from vo2sim.predict import PredictSettings, predict
 
@@ -82,7 +83,7 @@ def test_a_model_variant_run_is_priced_on_its_own_leg(tmp_path):
     """A run on a model variant (a sensitivity case) records its model, and compare-energetics
     re-simulates the winner on that leg: its own-model price is the run's number."""
     from vo2sim import _core
-    from vo2sim.sensitivity import model_variant
+    from vo2sim.analyses.sensitivity import model_variant
     variant = model_variant(_core.builtin_data_file("knee/tsianos2016_knee.json"), hip_flexion_deg=60.0)
     s = PredictSettings(loads_W=(23.5,), trials=1, optimizer="cmaes", population_size=4, max_generations=1,
                         num_cycles=1, start="typical", sigma0=0.05)

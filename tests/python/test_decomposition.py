@@ -1,12 +1,12 @@
-"""The decomposition of a knee-task simulation (vo2sim.decomposition, docs/validity.md) against the
+"""The decomposition of a knee-task simulation (vo2sim.analyses.decomposition, docs/validity.md) against the
 physics the simulation integrates on its own: its parts add up to the task's integrated rates,
 work and energy balance over the cycle, co-contraction needs an opposing muscle that spends
 energy, and the fascicle ranges are in L0 and L0/s. One load, two cycles."""
 import pytest
 
 import vo2sim
-from vo2sim import decomposition as dc
-from vo2sim.report import _decomposition_section
+from vo2sim.analyses import decomposition as dc
+from vo2sim.reports.report import _decomposition_section
 from vo2sim.task import QUADRICEPS
 
 LOAD_W = 23.5

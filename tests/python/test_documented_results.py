@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from vo2sim.decomposition import spec_for_results, task_for_results
+from vo2sim.predict.documents import spec_for_results, task_for_results
 from vo2sim.predict.documents import WINNER_ERROR_ACCURACY, WINNER_RATE_ACCURACY
 from vo2sim.study import ERROR_LIMIT_DEG2S, vo2_from_rates
 from vo2sim.task import QUADRICEPS

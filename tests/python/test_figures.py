@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from vo2sim import _core
-from vo2sim.figures import muscle_curves
-from vo2sim.muscle import _load_energetics
+from vo2sim.reports.figures import muscle_curves
+from vo2sim.muscle import load_energetics
 
 
 def test_curves_write_loadable_pngs(cli, tmp_path):
@@ -31,7 +31,7 @@ def drawn(monkeypatch, tmp_path):
         figures[name] = fig
         return name
 
-    monkeypatch.setattr(muscle_curves, "_save", keep)
+    monkeypatch.setattr(muscle_curves, "save_figure", keep)
 
     def draw(function, **kw):
         return figures[function(str(tmp_path), **kw)]
@@ -67,7 +67,7 @@ def test_activation_rises_with_firing_from_zero(drawn):
 
 def test_energy_rate_is_its_terms_and_power_has_the_sign_of_shortening(drawn):
     fig = drawn(muscle_curves.draw_energy_velocity, n=41)
-    assert _load_energetics(None).name in fig._suptitle.get_text()
+    assert load_energetics(None).name in fig._suptitle.get_text()
     for ax in fig.axes:
         V, total = _line(ax, "total")
         terms = sum(_line(ax, name)[1] for name in ("activation", "cross-bridge", "recovery"))

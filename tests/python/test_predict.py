@@ -95,7 +95,7 @@ def test_the_acceptance_margin_tightens_the_searchs_limit_only():
     """With acceptance_margin m the search's constrained cost counts a set acceptable up to
     (1 - m) x 5 deg^2 s: of errors 4.0, 4.6 and 5.2 deg^2 s at m = 0.1 (limit 4.5) only the first
     costs its rate, the others 1e6 + their error; at m = 0 the study's 5.0 keeps the second."""
-    from vo2sim.predict.objective import _Objective
+    from vo2sim.predict.objective import TrialObjective
 
     def evaluate(X, settings):
         n = len(X)
@@ -103,9 +103,9 @@ def test_the_acceptance_margin_tightens_the_searchs_limit_only():
                 "muscle_metabolic_rate_W": np.zeros((n, 13)), "ergometer_mean_power_W": np.zeros(n),
                 "status": np.zeros(n, dtype=int), "errors": [""] * n}
     X = np.zeros((3, 12))
-    cost, _ = _Objective(evaluate, PredictSettings(acceptance_margin=0.1), 23.5, [0, 1, 2, 3])(X)
+    cost, _ = TrialObjective(evaluate, PredictSettings(acceptance_margin=0.1), 23.5, [0, 1, 2, 3])(X)
     np.testing.assert_array_equal(cost, [50.0, 1e6 + 4.6, 1e6 + 5.2])
-    cost, _ = _Objective(evaluate, PredictSettings(), 23.5, [0, 1, 2, 3])(X)
+    cost, _ = TrialObjective(evaluate, PredictSettings(), 23.5, [0, 1, 2, 3])(X)
     np.testing.assert_array_equal(cost, [50.0, 40.0, 1e6 + 5.2])
 
 

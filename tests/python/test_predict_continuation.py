@@ -14,7 +14,7 @@ import vo2sim
 from conftest import ROOT
 from vo2sim.evaluate import TaskSpec
 from vo2sim.predict import PredictSettings, predict
-from vo2sim.report import write_report
+from vo2sim.reports.report import write_report
 from predict_helpers import validate
 
 

@@ -9,7 +9,7 @@ import pytest
 
 import vo2sim
 from vo2sim.predict import PredictSettings, predict
-from vo2sim.report import write_report
+from vo2sim.reports.report import write_report
 from predict_helpers import validate
 
 

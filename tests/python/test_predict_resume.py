@@ -51,9 +51,9 @@ def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path, optimize
 
 def test_a_continuation_run_records_its_rule_so_a_resume_refuses_another():
     from vo2sim.predict import CONTINUATION_RULE
-    from vo2sim.predict.documents import _settings_doc
-    assert _settings_doc(PredictSettings(start="continuation"), TaskSpec())["continuation_rule"] == CONTINUATION_RULE
-    assert "continuation_rule" not in _settings_doc(PredictSettings(start="typical"), TaskSpec())
+    from vo2sim.predict.documents import settings_document
+    assert settings_document(PredictSettings(start="continuation"), TaskSpec())["continuation_rule"] == CONTINUATION_RULE
+    assert "continuation_rule" not in settings_document(PredictSettings(start="typical"), TaskSpec())
 
 
 def test_the_eta_is_an_estimate_from_the_units_timed_in_this_process():
@@ -86,12 +86,12 @@ def test_checkpoints_from_before_the_ergometer_record_resume_where_the_leg_is_un
     then (the study's 2.62): they resume where the built-in leg still gives it, and are refused,
     naming the key, where it gives another; so is a recorded constant the leg does not give."""
     from vo2sim.files import record_settings
-    from vo2sim.predict.documents import _settings_doc
+    from vo2sim.predict.documents import settings_document
     s = dataclasses.replace(TINY, loads_W=(23.5,), trials=1)
     today = vo2sim.Leg().system.ergometer_constant
     for recorded in (None, today, today + 0.5):
         out = tmp_path / str(recorded)
-        doc = _settings_doc(s, TaskSpec())
+        doc = settings_document(s, TaskSpec())
         doc.pop("ergometer_constant")
         if recorded is not None:
             doc["ergometer_constant"] = recorded

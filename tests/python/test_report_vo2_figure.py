@@ -12,7 +12,7 @@ import pytest
 from matplotlib.container import ErrorbarContainer
 
 from conftest import ROOT
-from vo2sim import report
+from vo2sim.reports import report
 
 
 def _measured():
@@ -29,7 +29,7 @@ def figures(monkeypatch):
     def keep(fig):
         kept.append(fig)
         return ""
-    monkeypatch.setattr(report, "_png", keep)
+    monkeypatch.setattr(report, "png_base64", keep)
     return kept
 
 

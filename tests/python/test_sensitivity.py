@@ -14,7 +14,7 @@ from conftest import run_cli
 from vo2sim import _core
 from vo2sim.predict import CONTINUATION_RULE, PredictSettings
 from vo2sim.predict.documents import WINNER_RATE_ACCURACY
-from vo2sim.sensitivity import Case, find_extremes, load_ranges, model_variant, run_sensitivity
+from vo2sim.analyses.sensitivity import Case, find_extremes, load_ranges, model_variant, run_sensitivity
 
 TINY = PredictSettings(loads_W=(23.5,), trials=1, optimizer="cmaes", population_size=4, max_generations=1,
                        num_cycles=1, start="typical", sigma0=0.05)
@@ -39,7 +39,7 @@ def test_the_report_and_json_of_a_run(tmp_path):
     from conftest import assert_images_load_in_chromium
     up = Case("knee_angle_max_160", "knee_angle_max_deg", 160.0, "upper limit 170 -> 160 deg")
     returned = run_sensitivity(str(tmp_path), TINY, cases=(NOMINAL, up), log=QUIET)
-    from vo2sim.sensitivity_report import write_sensitivity_report
+    from vo2sim.reports.sensitivity_report import write_sensitivity_report
     write_sensitivity_report(returned, str(tmp_path))  # the study returns, the caller writes
     doc = json.loads((tmp_path / "sensitivity.json").read_text())
     assert doc == json.loads(json.dumps(returned))
@@ -135,7 +135,7 @@ def test_a_killed_run_resumes_without_redoing_finished_cases(tmp_path):
 
 
 def test_the_documented_table_marks_unacceptable_and_failed_case_loads():
-    from vo2sim.sensitivity_report import markdown_table
+    from vo2sim.reports.sensitivity_report import markdown_table
     load = lambda vo2, change, ok, err: {"load_W": 0.0, "vo2_knee_extensors_L_min": vo2,  # noqa: E731
                                          "vo2_knee_extensors_change_percent": change, "acceptable": ok,
                                          "movement_error_deg2s": err}
@@ -214,7 +214,7 @@ def test_the_economy_curves_are_what_an_isometric_experiment_settles_to(code):
     rest for 4 s at a tight tolerance, times the leg's moment arm (which the economy takes from
     the same kinematics). Measured agreement about 2e-5 (VL)."""
     from vo2sim.leg import Leg, to_knee_angle_rad
-    from vo2sim.sensitivity import _curves
+    from vo2sim.analyses.sensitivity import _curves
     base = _core.builtin_data_file("knee/tsianos2016_knee.json")
     model = _core.KneeModel.parse(base, "nominal")
     p = model.muscle_parameters(code)
@@ -240,7 +240,7 @@ def test_the_economy_curves_are_what_an_isometric_experiment_settles_to(code):
 _KILLABLE = """
 import os, sys
 from vo2sim.predict import PredictSettings
-from vo2sim.sensitivity import Case, run_sensitivity
+from vo2sim.analyses.sensitivity import Case, run_sensitivity
 s = PredictSettings(loads_W=(23.5,), trials=1, optimizer="cmaes", population_size=4, max_generations=6,
                     num_cycles=1, start="typical", sigma0=0.05)
 cases = (Case("nominal", "nominal"), Case("knee_max_160", "knee_angle_max_deg", 160.0, "upper limit 170 -> 160 deg"))
@@ -283,7 +283,7 @@ def test_the_least_economical_leg_lacks_the_moment_the_target_motion_needs_near_
     angle's fixed path length (MuscleExperiment) times its moment arm, summed, is the capacity,
     and the inverse dynamics' need there exceeds it; the nominal leg never lacks it, even at 47 W."""
     from vo2sim.leg import Leg, to_knee_angle_rad
-    from vo2sim.sensitivity import economy_search, model_variant, moment_capacity
+    from vo2sim.analyses.sensitivity import economy_search, model_variant, moment_capacity
     base = _core.builtin_data_file("knee/tsianos2016_knee.json")
     nominal = moment_capacity(base, (0.0, 47.0))
     assert all(l["largest_required_to_capacity"] < 1 and l["short_knee_angles_deg"] is None for l in nominal["loads"])
@@ -321,10 +321,10 @@ def test_documented_sensitivity_table(name, restarts):
     every case-load's winner, simulated again with that leg, gives the documented VO2 and whether
     its kinematics are acceptable."""
     from vo2sim import jsonfile
-    from vo2sim.decomposition import task_for_results
+    from vo2sim.predict.documents import task_for_results
     from vo2sim.predict.documents import simulate_winner
-    from vo2sim.sensitivity import CASES, SENSITIVITY_PRESETS, case_model
-    from vo2sim.sensitivity_report import markdown_table
+    from vo2sim.analyses.sensitivity import CASES, SENSITIVITY_PRESETS, case_model
+    from vo2sim.reports.sensitivity_report import markdown_table
     from vo2sim.study import vo2_from_rates
     from vo2sim.task import QUADRICEPS
     with open(os.path.join(DOCS, name)) as f:
@@ -369,7 +369,7 @@ def test_the_dynamic_capacity_bounds_what_a_fully_excited_shortening_muscle_give
     history activates more than the steady tetanus) and within 10 %; at zero speed the isometric
     capacity of moment_capacity's own path (steady isometric states and a root in length)."""
     from vo2sim.leg import Leg, to_knee_angle_rad
-    from vo2sim.sensitivity import dynamic_moment_capacity, moment_capacity
+    from vo2sim.analyses.sensitivity import dynamic_moment_capacity, moment_capacity
     base = _core.builtin_data_file("knee/tsianos2016_knee.json")
     cap = dynamic_moment_capacity(base, (0.0, 47.0))
     iso = moment_capacity(base, (0.0,))

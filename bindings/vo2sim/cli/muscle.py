@@ -198,7 +198,7 @@ def cmd_workloop(a):
 
 
 def cmd_curves(a):
-    from ..figures import muscle_curves
+    from ..reports.figures import muscle_curves
     written = muscle_curves.draw_all(a.out, quick=a.quick)
     if a.json:
         print(dumps({"figures": written}))

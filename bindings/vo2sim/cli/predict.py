@@ -71,7 +71,7 @@ def cmd_predict(a):
     doc = predict(s, out, resume=a.resume, scheduler=a.scheduler, spec=spec,
                   log=sys.stderr if not a.quiet else open(os.devnull, "w"), **worker_timeout(a))
     if not a.no_report:  # the pipeline returns, the command writes
-        from ..report import write_report
+        from ..reports.report import write_report
         write_report(doc, out, spec.build_task())
     summary = [{k: l[k] for k in ("load_W", "metabolic_rate_W", "vo2_pulmonary_rise_L_min", "vo2_knee_extensors_L_min",
                                   "acceptable")} for l in doc["loads"]]
@@ -315,7 +315,8 @@ def add_parsers(sub) -> None:
 
 
 def _cmd_compare(a) -> None:
-    from ..compare_energetics import compare, read_results, write_comparison_report
+    from ..analyses.compare_energetics import compare, read_results
+    from ..reports.energetics_report import write_comparison_report
     out = a.out
     check_out_dir(out)
     docs = [read_results(p) for p in a.results]  # every input read before anything is written

@@ -1,4 +1,4 @@
-"""vo2sim sensitivity: the study's one-at-a-time sensitivity analysis (vo2sim.sensitivity)."""
+"""vo2sim sensitivity: the study's one-at-a-time sensitivity analysis (vo2sim.analyses.sensitivity)."""
 from __future__ import annotations
 
 import dataclasses
@@ -10,7 +10,7 @@ from .predict import preset_default, preset_population, worker_timeout
 
 
 def _cmd(a) -> None:
-    from ..sensitivity import CASES, SENSITIVITY_PRESETS, run_sensitivity
+    from ..analyses.sensitivity import CASES, SENSITIVITY_PRESETS, run_sensitivity
     s = SENSITIVITY_PRESETS[a.preset]
     overrides = {k: v for k, v in (("trials", a.trials), ("max_generations", a.max_generations),
                                    ("population_size", a.population_size), ("num_cycles", a.cycles)) if v is not None}
@@ -28,7 +28,7 @@ def _cmd(a) -> None:
     check_out_dir(out)
     doc = run_sensitivity(out, s, cases=cases, resume=a.resume, scheduler=a.scheduler,
                           log=sys.stderr if not a.quiet else open(os.devnull, "w"), **worker_timeout(a))
-    from ..sensitivity_report import write_sensitivity_report
+    from ..reports.sensitivity_report import write_sensitivity_report
     write_sensitivity_report(doc, out)  # the study returns, the command writes
     if a.json:
         print(dumps({"sensitivity": os.path.join(out, "sensitivity.json"), "report": os.path.join(out, "sensitivity.html"),
@@ -52,7 +52,7 @@ def _cmd(a) -> None:
 
 def add_parsers(sub) -> None:
     from ..evaluate import DEFAULT_WORKER_TIMEOUT_S
-    from ..sensitivity import CASES, SENSITIVITY_CONVERGED_RESTARTS, SENSITIVITY_LOADS_W, SENSITIVITY_PRESETS
+    from ..analyses.sensitivity import CASES, SENSITIVITY_CONVERGED_RESTARTS, SENSITIVITY_LOADS_W, SENSITIVITY_PRESETS
     P = SENSITIVITY_PRESETS
     loads = ", ".join(f"{x:g}" for x in SENSITIVITY_LOADS_W)
     p = sub.add_parser("sensitivity", help="the study's sensitivity analysis: one input at a time, re-optimized",

@@ -8,7 +8,7 @@ from typing import List, Sequence, Tuple
 
 import numpy as np
 
-from .objective import _Objective, _free_parameters, _quadriceps_indices, _trial_bounds
+from .objective import TrialObjective, free_parameters, quadriceps_indices, trial_bounds
 from .settings import PredictSettings
 
 #: Names the rule continuation_order and choose_start follow; recorded in the settings of a
@@ -24,7 +24,7 @@ def choose_start(task, evaluate, s: PredictSettings, load: float,
     interpolation between the nearest two (interpolate_parameters), all evaluated at `load` with
     the trial's own cost; the cheapest (the first listed on a tie). Returns its free parameters
     and a record of the choice."""
-    quad = _quadriceps_indices(task)
+    quad = quadriceps_indices(task)
     names = ["typical"] + [f"winner at {w:g} W" for w, _ in winners]
     full = [task.typical_parameters()] + [np.asarray(p, dtype=float) for _, p in winners]
     below = [(w, p) for w, p in winners if w < load]
@@ -35,8 +35,8 @@ def choose_start(task, evaluate, s: PredictSettings, load: float,
         full.append(interpolate_parameters(pa, pb, (load - a) / (b - a), task.period_s))
     # Within the optimizer's bounds, so that the start scored here is the one it evaluates (an
     # interpolated phase can come out at -T/2, which the bounds exclude).
-    X = _trial_bounds(task, s).clip(np.array([_free_parameters(task, x, s.quadriceps_only) for x in full]))
-    cost, extras = _Objective(evaluate, s, load, quad)(X)
+    X = trial_bounds(task, s).clip(np.array([free_parameters(task, x, s.quadriceps_only) for x in full]))
+    cost, extras = TrialObjective(evaluate, s, load, quad)(X)
     i = int(np.argmin(cost))
     err = extras["movement_error_deg2s"]
     return X[i], {"chosen": names[i], "candidates": [
@@ -70,9 +70,9 @@ def continuation_order(task, evaluate, s: PredictSettings) -> Tuple[List[int], d
     of that gap, so that every later load can start from the interpolation between its
     neighbours' winners (choose_start). Ties go to the lower load (then the earlier listed)."""
     loads = list(s.loads_W)
-    quad = _quadriceps_indices(task)
-    x = _free_parameters(task, task.typical_parameters(), s.quadriceps_only)
-    cost = [float(_Objective(evaluate, s, L, quad)(x[None, :])[0][0]) for L in loads]
+    quad = quadriceps_indices(task)
+    x = free_parameters(task, task.typical_parameters(), s.quadriceps_only)
+    cost = [float(TrialObjective(evaluate, s, L, quad)(x[None, :])[0][0]) for L in loads]
     key = lambda i: (loads[i], i)  # noqa: E731
     first = min(range(len(loads)), key=lambda i: (cost[i], key(i)))
     order = [first]

@@ -10,7 +10,7 @@ from typing import Iterable, List, Optional
 import numpy as np
 
 from .documents import best_trial
-from .objective import _trial_bounds
+from .objective import trial_bounds
 from .settings import PredictSettings, restart_population
 
 
@@ -52,7 +52,7 @@ def converged_load(task, s: PredictSettings, run_one, load: float, finished: Ite
     x = np.asarray(best["parameters"], dtype=float)
     # pycma's default population for 39 parameters (14): population_size sizes the first restart.
     s_full = dataclasses.replace(s, quadriceps_only=False, sigma0=s.refine_sigma0, population_size=None)
-    x = _trial_bounds(task, s_full).clip(x[None, :])[0]
+    x = trial_bounds(task, s_full).clip(x[None, :])[0]
     trials.append(run_one(s.trials, s_full, "all muscles", x,
                           {"chosen": f"the best quadriceps run (trial {best['trial']})", "candidates": []}))
     return trials

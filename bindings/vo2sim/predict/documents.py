@@ -12,10 +12,11 @@ import numpy as np
 
 from .. import _core
 from ..evaluate import TaskSpec
+from ..model_variant import base_model_json, model_variant
 from ..study import vo2_from_rates
 from ..task import DEFAULT_SETTINGS, QUADRICEPS
 from .continuation import continuation_rule_fields
-from .objective import _full_parameters
+from .objective import full_parameters
 from .settings import PredictSettings
 
 RESULTS_FORMAT = "vo2sim.predict_results"
@@ -59,6 +60,40 @@ def read_results(path: str, run: int = 0) -> dict:
     return doc
 
 
+#: The ergometer constant of the built-in leg in the runs made before results recorded it
+#: (settings.ergometer_constant): the study's 2.62, the built-in file's number until then. A run
+#: on the built-in leg that records none was made with it.
+BUILTIN_ERGOMETER_CONSTANT_BEFORE_RECORD = 2.62
+
+
+def spec_for_results(doc: dict):
+    """The TaskSpec of a results document's run: its leg (a model variant travels whole in its
+    settings) and Tsianos set. A run on the built-in leg made before results recorded the
+    ergometer constant (settings.ergometer_constant) used the study's 2.62 and gets that variant;
+    a recorded constant that the leg no longer gives is refused, naming both."""
+    st = doc["settings"]
+    spec = TaskSpec(model=st.get("model"), energetics=st.get("energetics"), model_json=st.get("model_json"))
+    if "ergometer_constant" not in st:
+        if spec.model is None and spec.model_json is None:
+            spec = TaskSpec(energetics=spec.energetics, model_json=model_variant(
+                base_model_json(), ergometer_constant=BUILTIN_ERGOMETER_CONSTANT_BEFORE_RECORD,
+                why="a run made before results recorded the ergometer constant, on the built-in leg of its day"))
+        return spec
+    have = spec.ergometer_constant()
+    if have != st["ergometer_constant"]:
+        raise _core.InvalidParameterError(
+            f"results: invalid settings.ergometer_constant = {st['ergometer_constant']!r}: the run's leg gives "
+            f"{have!r} today (its model changed since the run)")
+    return spec
+
+
+def task_for_results(doc: dict):
+    """The KneeTask a results document's run simulated (spec_for_results), one per process and
+    leg (the evaluators' cache)."""
+    from ..evaluate import task_for_spec
+    return task_for_spec(spec_for_results(doc))
+
+
 def simulate_winner(task, parameters, load_W: float, num_cycles: int, **options):
     """A winner's final simulation: `parameters` at `load_W` at WINNER_TOLERANCE (options:
     further KneeTask.simulate settings, e.g. output_interval_s)."""
@@ -80,7 +115,7 @@ def best_trial(trials: List[dict]) -> dict:
     return min(trials, key=lambda t: math.inf if t["movement_error_deg2s"] is None else t["movement_error_deg2s"])
 
 
-def _settings_doc(s: PredictSettings, spec: TaskSpec) -> dict:
+def settings_document(s: PredictSettings, spec: TaskSpec) -> dict:
     d = dataclasses.asdict(s)
     d["loads_W"] = list(s.loads_W)
     d["model"] = spec.model
@@ -90,7 +125,7 @@ def _settings_doc(s: PredictSettings, spec: TaskSpec) -> dict:
     # re-simulated (compare-energetics) and a resume refuses another model.
     d["model_json"] = spec.model_json
     # The ergometer law's constant the run's leg used (its file's number, or the one computed for a
-    # "calibrated" rule): what a run re-simulated later must find again (decomposition.spec_for_results).
+    # "calibrated" rule): what a run re-simulated later must find again (spec_for_results).
     d["ergometer_constant"] = spec.ergometer_constant()
     # The engine's numerical settings: a resume with other ones would mix numerics.
     d["task_engine"] = {"vo2sim_version": _core.__version__, **DEFAULT_SETTINGS}
@@ -98,8 +133,8 @@ def _settings_doc(s: PredictSettings, spec: TaskSpec) -> dict:
     return d
 
 
-def _trial_doc(task, s: PredictSettings, index: int, seed: int, res, wall: float) -> dict:
-    x = _full_parameters(task, res.x_best, s.quadriceps_only)
+def trial_document(task, s: PredictSettings, index: int, seed: int, res, wall: float) -> dict:
+    x = full_parameters(task, res.x_best, s.quadriceps_only)
     hist = res.history
     picks = sorted({0, len(hist) // 2, len(hist) - 1})
     return {"trial": index, "seed": seed, "cost": res.cost_best if math.isfinite(res.cost_best) else None,
@@ -123,7 +158,7 @@ def _nan_list(a) -> list:
     return [] if a is None else [float(v) if np.isfinite(v) else None for v in a]
 
 
-def _load_doc(task, s: PredictSettings, load: float, trials: List[dict], conversion: dict) -> dict:
+def load_document(task, s: PredictSettings, load: float, trials: List[dict], conversion: dict) -> dict:
     win = best_trial(trials)  # none acceptable: the closest to acceptable, flagged
     # The winner once more, at WINNER_TOLERANCE, with its time series and per-muscle energies.
     r = simulate_winner(task, win["parameters"], load, s.num_cycles, output_interval_s=SERIES_INTERVAL_S)

@@ -13,7 +13,7 @@ from ..study import INFEASIBLE_OFFSET, constrained_cost
 from ..task import QUADRICEPS
 from .settings import PredictSettings
 
-class _Objective:
+class TrialObjective:
     """Population -> costs, with the study's measures kept for the report."""
 
     def __init__(self, evaluate, settings: PredictSettings, load: float, quad_columns: List[int]):
@@ -41,7 +41,7 @@ class _Objective:
                       "ergometer_mean_power_W": np.where(ok, r["ergometer_mean_power_W"], np.nan)}
 
 
-class _RememberingEvaluator:
+class RememberingEvaluator:
     """An evaluator that simulates each (set, settings) once and answers repeats from memory;
     the simulations are deterministic, so a remembered answer is the one a repeat would give.
     Used for choosing continuation starts, which score the typical set at every load for the
@@ -64,7 +64,7 @@ class _RememberingEvaluator:
         return {k: [row[k] for row in rows] if k == "errors" else np.array([row[k] for row in rows]) for k in rows[0]}
 
 
-def _describe_cost(cost: float, s: PredictSettings) -> str:
+def describe_cost(cost: float, s: PredictSettings) -> str:
     """The best cost in the user's terms: energy when acceptable, else how far from acceptable."""
     if not math.isfinite(cost):
         return "none (every simulation failed)"
@@ -75,14 +75,14 @@ def _describe_cost(cost: float, s: PredictSettings) -> str:
     return f"{cost:.1f} W (acceptable)"
 
 
-def _trial_bounds(task, s: PredictSettings) -> Bounds:
+def trial_bounds(task, s: PredictSettings) -> Bounds:
     """The optimizers' closed box of a trial's free parameters (the four quadriceps', or all
     muscles'): the pulse layout's (PulseParameterLayout.search_lower_bounds, upper_bounds)."""
     layout = task.pulse_layout(s.quadriceps_only)
     return Bounds.of(layout.search_lower_bounds, layout.upper_bounds)
 
 
-def _quadriceps_indices(task) -> List[int]:
+def quadriceps_indices(task) -> List[int]:
     """The four quadriceps' positions in the task's muscles; InvalidParameterError naming the
     missing ones (the knee-extensor VO2 is their metabolic rate, so every prediction needs them)."""
     missing = [c for c in QUADRICEPS if c not in task.muscle_codes]
@@ -93,12 +93,12 @@ def _quadriceps_indices(task) -> List[int]:
     return list(task.pulse_layout(True).muscle_indices)
 
 
-def _free_parameters(task, x: np.ndarray, quadriceps_only: bool) -> np.ndarray:
+def free_parameters(task, x: np.ndarray, quadriceps_only: bool) -> np.ndarray:
     """A trial's free parameters of a full set (the quadriceps' 12, or all 39)."""
     return task.pulse_layout(True).select(x) if quadriceps_only else np.asarray(x, dtype=float)
 
 
-def _full_parameters(task, x: np.ndarray, quadriceps_only: bool) -> np.ndarray:
+def full_parameters(task, x: np.ndarray, quadriceps_only: bool) -> np.ndarray:
     """The full set of a trial's free parameters, the other muscles unexcited."""
     return task.pulse_layout(True).expand(x) if quadriceps_only else np.asarray(x, dtype=float)
 
@@ -110,10 +110,10 @@ def run_trial(task, evaluate, s: PredictSettings, load: float, seed: int, checkp
     (free parameters) replaces the typical set as the start of a typical or continuation trial;
     `warm` (CMA-ES: {"sigma", "covariance"} in the unit cube) replaces sigma0 and the identity
     covariance (a warm start, docs/predict.md)."""
-    b = _trial_bounds(task, s)
-    quad = _quadriceps_indices(task)
-    objective = _Objective(evaluate, s, load, quad)
-    x_start = _free_parameters(task, task.typical_parameters(), s.quadriceps_only) if start is None else start
+    b = trial_bounds(task, s)
+    quad = quadriceps_indices(task)
+    objective = TrialObjective(evaluate, s, load, quad)
+    x_start = free_parameters(task, task.typical_parameters(), s.quadriceps_only) if start is None else start
     given = s.start in ("typical", "continuation")
     if s.optimizer == "cmaes":
         warm_options = {} if warm is None else {

@@ -21,8 +21,8 @@ from ..runguard import StopOnSignal, guarded_run
 from ..study import load_vo2_conversion
 from .continuation import choose_start, continuation_order
 from .converged import converged_load
-from .documents import RESULTS_FORMAT, _load_doc, _settings_doc, _trial_doc
-from .objective import _describe_cost, _quadriceps_indices, _RememberingEvaluator, run_trial
+from .documents import RESULTS_FORMAT, load_document, settings_document, trial_document
+from .objective import describe_cost, quadriceps_indices, RememberingEvaluator, run_trial
 from .settings import PredictSettings, trial_seed
 
 __all__ = ["predict", "Eta"]
@@ -33,7 +33,7 @@ def predict(settings: PredictSettings, out_dir: str, *, resume: bool = False, sc
             stop: Optional[StopOnSignal] = None) -> dict:
     """Run every trial at every load (checkpointing after each generation in out_dir/checkpoints),
     choose the predictions, write results.json (atomically) and return the results document; the
-    caller writes the report (vo2sim.report.write_report, as ``vo2sim predict`` does). With a
+    caller writes the report (vo2sim.reports.report.write_report, as ``vo2sim predict`` does). With a
     Dask `scheduler`, a cluster that goes away (the scheduler, or every worker for
     `worker_timeout_s`) ends the run with ClusterLostError; its checkpoints are kept for a resume.
 
@@ -42,7 +42,7 @@ def predict(settings: PredictSettings, out_dir: str, *, resume: bool = False, sc
     want of room ends it with RunWriteError. Either way a resume continues it."""
     settings.validate()
     task = spec.build_task()
-    _quadriceps_indices(task)  # a model without the quadriceps is refused before anything is written
+    quadriceps_indices(task)  # a model without the quadriceps is refused before anything is written
     # Before anything is written: a bad scheduler leaves no files.
     evaluate = make_evaluator(scheduler, spec, worker_timeout_s=worker_timeout_s)
     try:
@@ -58,11 +58,11 @@ def predict(settings: PredictSettings, out_dir: str, *, resume: bool = False, sc
 
 def _implied_settings(old: dict) -> dict:
     """What checkpoints written before settings.ergometer_constant was recorded imply for it: the
-    constant of the leg their run used (vo2sim.decomposition.spec_for_results' rule: the built-in
+    constant of the leg their run used (vo2sim.predict.documents.spec_for_results' rule: the built-in
     leg had the study's 2.62), so that such a run resumes where the leg is unchanged."""
     if "ergometer_constant" in old:
         return {}
-    from ..decomposition import spec_for_results
+    from .documents import spec_for_results
     return {"ergometer_constant": spec_for_results({"settings": old}).ergometer_constant()}
 
 
@@ -79,7 +79,7 @@ class _Run:
         # trials run's is the trial.
         self.eta = Eta("load", len(settings.loads_W)) if settings.strategy == "converged" else \
             Eta("trial", len(settings.loads_W) * settings.trials)
-        self.starts_evaluate = _RememberingEvaluator(evaluate)  # the typical set is scored once per load
+        self.starts_evaluate = RememberingEvaluator(evaluate)  # the typical set is scored once per load
         self.by_index: Dict[int, dict] = {}  # the finished loads' documents, by their index in loads_W
 
     def run(self) -> dict:
@@ -88,7 +88,7 @@ class _Run:
             raise _core.InvalidParameterError(f"predict: invalid --out = {self.out_dir!r}: it holds checkpoints of an "
                                               f"earlier run; add --resume to continue it, or choose another directory")
         os.makedirs(self.ck_dir, exist_ok=True)
-        settings_doc = _settings_doc(settings, self.spec)
+        settings_doc = settings_document(settings, self.spec)
         record_settings(os.path.join(self.ck_dir, "settings.json"), settings_doc, self.resume,
                         f"predict: --resume in {self.out_dir!r}: the checkpoints", implied=_implied_settings)
         conversion = load_vo2_conversion(settings.resting_offset)
@@ -116,7 +116,7 @@ class _Run:
                 self.eta.start()
                 trials = converged_load(self.task, settings, run_one, load, self.by_index.values())
                 self.eta.finish()
-            self.by_index[li] = _load_doc(self.task, settings, load, trials, conversion)
+            self.by_index[li] = load_document(self.task, settings, load, trials, conversion)
         doc = {"format": RESULTS_FORMAT, "format_version": 1, "vo2sim_version": _core.__version__,
                "settings": settings_doc, "vo2_conversion": conversion, "evaluator": "dask" if self.scheduler else "local",
                # What the search's optimizer and its simulations computed with (vo2sim.reproducibility).
@@ -154,7 +154,7 @@ class _Run:
         def progress(rec: GenerationRecord):
             err = rec.extras.get("movement_error_deg2s", np.array([np.nan]))
             feasible = float(np.mean(err <= settings.search_error_limit_deg2s)) if err.size else 0.0
-            line.status(f"{where}, generation {rec.generation}: best {_describe_cost(rec.best_cost, settings)}, "
+            line.status(f"{where}, generation {rec.generation}: best {describe_cost(rec.best_cost, settings)}, "
                         f"feasible {100 * feasible:.0f} %, {eta.describe()}")
             self.guard.check()  # the generation's checkpoint is written: a signalled run stops here
 
@@ -168,7 +168,7 @@ class _Run:
         choosing_s = time.perf_counter() - t0
         res = run_trial(self.task, self.evaluate, s_t, load, seed, base + ".json", self.resume, progress, x_start, warm)
         # res.wall_time_s is the optimizer's time summed over every process that resumed it.
-        trial = _trial_doc(self.task, s_t, ti, seed, res, choosing_s + res.wall_time_s)
+        trial = trial_document(self.task, s_t, ti, seed, res, choosing_s + res.wall_time_s)
         if warm is not None:
             trial["warm_start"] = {"from": warm["from"], "sigma": warm["sigma"]}
         if note is not None:
@@ -179,7 +179,7 @@ class _Run:
         if eta.unit == "trial":
             eta.finish()
         line.event(f"{where}: best "
-                   f"{_describe_cost(trial['cost'] if trial['cost'] is not None else float('inf'), settings)} after "
+                   f"{describe_cost(trial['cost'] if trial['cost'] is not None else float('inf'), settings)} after "
                    f"{res.evaluations} simulations, {trial['wall_time_s'] / 60:.1f} min ({res.stop_reason})")
         return trial
 

@@ -25,7 +25,7 @@ cycle, rates in W (cycle means).
 Example::
 
     import vo2sim
-    from vo2sim.decomposition import decompose
+    from vo2sim.analyses.decomposition import decompose
     task = vo2sim.KneeTask()
     d = decompose(task, task.typical_parameters(), load_W=23.5, num_cycles=2)
     d.metabolic_rate_W, d.muscles["VL"].slow.total_W, d.co_contraction_energy_J, d.ergometer_efficiency
@@ -37,14 +37,14 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import _core
-from .leg import to_knee_angle_rad
-from .predict.documents import WINNER_TOLERANCE, search_rate_W
-from .study import ERROR_LIMIT_DEG2S, load_thigh_vo2_data, vo2_from_rates
-from .task import QUADRICEPS
+from .. import _core
+from ..leg import to_knee_angle_rad
+from ..predict.documents import WINNER_TOLERANCE, search_rate_W, task_for_results
+from ..study import ERROR_LIMIT_DEG2S, load_thigh_vo2_data, vo2_from_rates
+from ..task import QUADRICEPS
 
 __all__ = ["TermRates", "MuscleDecomposition", "LoadDecomposition", "decompose", "decompose_result",
-           "decompose_results", "has_decomposition_loads", "task_for_results", "measured_thigh_vo2",
+           "decompose_results", "has_decomposition_loads", "measured_thigh_vo2",
            "delta_efficiency", "summary_rows", "muscle_rows", "fascicle_rows", "increment_rows", "check_rows",
            "tolerance_rows", "searched_tolerance",
            "DECOMPOSITION_LOADS_W", "EXCITED_THRESHOLD", "ACTIVE_THRESHOLD", "DECOMPOSITION_TOLERANCE",
@@ -174,7 +174,7 @@ class LoadDecomposition:
         return self.metabolic_rate_W * self.period_s
 
 
-def _full_parameters(task, parameters) -> np.ndarray:
+def full_parameters(task, parameters) -> np.ndarray:
     p = np.asarray(parameters, dtype=float)
     n = len(task.muscle_codes)
     if p.shape == (3 * n,):
@@ -191,7 +191,7 @@ def decompose(task, parameters, load_W: float, *, num_cycles: int = 4, averaging
     """Simulate a parameter set (39 values, or the quadriceps' 12) at ``load_W`` and decompose its
     averaging cycle (see the module docstring). ``tolerance`` is CVODE's relative and absolute
     tolerance for the simulation and the replays."""
-    p = _full_parameters(task, parameters)
+    p = full_parameters(task, parameters)
     r = task.simulate(p, load_W=load_W, num_cycles=num_cycles, averaging_cycle=averaging_cycle,
                       output_interval_s=output_interval_s, relative_tolerance=tolerance, absolute_tolerance=tolerance)
     return decompose_result(task, r, p, tolerance=tolerance)
@@ -227,7 +227,7 @@ def decompose_result(task, result, parameters, *, tolerance: float = DECOMPOSITI
     """Decompose a finished :class:`vo2sim.TaskResult` of the pulse ``parameters`` (its time
     series at a uniform ``output_interval_s`` > 0, 1e-3 s recommended). ``tolerance``: the
     replays' CVODE tolerance."""
-    p = _full_parameters(task, parameters)
+    p = full_parameters(task, parameters)
     t = np.asarray(result.time_s)
     if t.size < 3 or np.ptp(np.diff(t)) > 1e-9:
         raise _core.InvalidParameterError("decomposition: the result needs uniform time series "
@@ -347,46 +347,10 @@ def has_decomposition_loads(doc: dict, loads_W: Sequence[float] = DECOMPOSITION_
     return all(any(abs(h - w) < 1e-9 for h in have) for w in loads_W)
 
 
-#: The ergometer constant of the built-in leg in the runs made before results recorded it
-#: (settings.ergometer_constant): the study's 2.62, the built-in file's number until then. A run
-#: on the built-in leg that records none was made with it.
-BUILTIN_ERGOMETER_CONSTANT_BEFORE_RECORD = 2.62
-
-
-def spec_for_results(doc: dict):
-    """The TaskSpec of a results document's run: its leg (a model variant travels whole in its
-    settings) and Tsianos set. A run on the built-in leg made before results recorded the
-    ergometer constant (settings.ergometer_constant) used the study's 2.62 and gets that variant;
-    a recorded constant that the leg no longer gives is refused, naming both."""
-    from .evaluate import TaskSpec
-    from .model_variant import base_model_json, model_variant
-    st = doc["settings"]
-    spec = TaskSpec(model=st.get("model"), energetics=st.get("energetics"), model_json=st.get("model_json"))
-    if "ergometer_constant" not in st:
-        if spec.model is None and spec.model_json is None:
-            spec = TaskSpec(energetics=spec.energetics, model_json=model_variant(
-                base_model_json(), ergometer_constant=BUILTIN_ERGOMETER_CONSTANT_BEFORE_RECORD,
-                why="a run made before results recorded the ergometer constant, on the built-in leg of its day"))
-        return spec
-    have = spec.ergometer_constant()
-    if have != st["ergometer_constant"]:
-        raise _core.InvalidParameterError(
-            f"results: invalid settings.ergometer_constant = {st['ergometer_constant']!r}: the run's leg gives "
-            f"{have!r} today (its model changed since the run)")
-    return spec
-
-
-def task_for_results(doc: dict):
-    """The KneeTask a results document's run simulated (spec_for_results), one per process and
-    leg (the evaluators' cache)."""
-    from .evaluate import _task
-    return _task(spec_for_results(doc))
-
-
 def decompose_results(doc: dict, task=None, loads_W: Sequence[float] = DECOMPOSITION_LOADS_W,
                       tolerance: float = DECOMPOSITION_TOLERANCE) -> List[LoadDecomposition]:
     """Decompose the winners of a results document at ``loads_W`` (each re-simulated with the
-    run's cycle count; ``task`` default: :func:`task_for_results`). The Tsianos 2012 terms are
+    run's cycle count; ``task`` default: :func:`vo2sim.predict.documents.task_for_results`). The Tsianos 2012 terms are
     decomposed whatever energetics the run minimized."""
     if not has_decomposition_loads(doc, loads_W):
         raise _core.InvalidParameterError(
@@ -604,5 +568,5 @@ def tolerance_rows(doc: dict, task=None, tolerances: Sequence[float] = (DECOMPOS
 
 def task_default_tolerance() -> float:
     """The knee task's default CVODE relative tolerance (the engine's, vo2sim.task.DEFAULT_SETTINGS)."""
-    from .task import DEFAULT_SETTINGS
+    from ..task import DEFAULT_SETTINGS
     return DEFAULT_SETTINGS["relative_tolerance"]

@@ -21,13 +21,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .. import _core  # noqa: E402
-from ..muscle import Muscle, _load_energetics  # noqa: E402
+from ... import _core  # noqa: E402
+from ...muscle import Muscle, load_energetics  # noqa: E402
 
 COLORS = {"slow": "#b2182b", "fast": "#2166ac"}
 
 
-def _save(fig, out_dir: str, name: str) -> str:
+def save_figure(fig, out_dir: str, name: str) -> str:
     path = os.path.join(out_dir, name)
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=130, bbox_inches="tight")
@@ -57,7 +57,7 @@ def draw_fl_fv(out_dir: str, n: int = 300) -> str:
     for a in (a1, a2):
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    return _save(fig, out_dir, "fl_fv.png")
+    return save_figure(fig, out_dir, "fl_fv.png")
 
 
 def draw_activation_frequency(out_dir: str, n: int = 200) -> str:
@@ -76,10 +76,10 @@ def draw_activation_frequency(out_dir: str, n: int = 200) -> str:
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
     axes[0].set_ylabel("activation Af")
-    return _save(fig, out_dir, "activation_frequency.png")
+    return save_figure(fig, out_dir, "activation_frequency.png")
 
 
-def _fiber_type_rates(slow_fraction: float, V: np.ndarray, energetics=None):
+def fiber_type_rates(slow_fraction: float, V: np.ndarray, energetics=None):
     """Rates per kg of a single-type muscle at full steady activation, L = 1, velocity V
     (one natural-discrete unit holds the whole cross-section, so its weight is exactly 1)."""
     mu = Muscle(1000.0, 0.1, 0.2, Lmax=1.4, slow_fraction=slow_fraction, energetics=energetics,
@@ -105,7 +105,7 @@ def draw_energy_velocity(out_dir: str, n: int = 120) -> str:
     for a, t, frac in zip(axes, ("slow", "fast"), (1.0, 0.0)):
         ft = getattr(db, t)
         V = np.linspace(ft.Vmax_L0_per_s, 1.0, n)
-        r = _fiber_type_rates(frac, V)
+        r = fiber_type_rates(frac, V)
         a.plot(V, r["total"], color="k", lw=2, label="total")
         a.plot(V, r["activation"], color="#1b9e77", label="activation")
         a.plot(V, r["cross_bridge"], color="#d95f02", label="cross-bridge")
@@ -118,8 +118,8 @@ def draw_energy_velocity(out_dir: str, n: int = 120) -> str:
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
     # The set the rates were computed with (the default one), named as the muscle names it.
-    fig.suptitle(f"Energy rate against velocity, energetics set {_load_energetics(None).name}", y=1.02)
-    return _save(fig, out_dir, "energy_velocity.png")
+    fig.suptitle(f"Energy rate against velocity, energetics set {load_energetics(None).name}", y=1.02)
+    return save_figure(fig, out_dir, "energy_velocity.png")
 
 
 def draw_lumped_vs_discrete(out_dir: str, units: int = 200, n: int = 41) -> str:
@@ -141,7 +141,7 @@ def draw_lumped_vs_discrete(out_dir: str, units: int = 200, n: int = 41) -> str:
     for a in (a1, a2):
         a.grid(alpha=0.3)
         a.legend(fontsize=8)
-    return _save(fig, out_dir, "lumped_vs_discrete.png")
+    return save_figure(fig, out_dir, "lumped_vs_discrete.png")
 
 
 def draw_all(out_dir: str, quick: bool = False) -> List[str]:

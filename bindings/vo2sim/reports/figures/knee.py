@@ -12,8 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..leg import Leg, to_study_angle_deg  # noqa: E402
-from .muscle_curves import _save  # noqa: E402
+from ...leg import Leg  # noqa: E402
+from .muscle_curves import save_figure  # noqa: E402
 
 
 def draw_moment_arms(out_dir: str, leg: Leg, opensim_csv: Optional[str] = None) -> str:
@@ -33,7 +33,7 @@ def draw_moment_arms(out_dir: str, leg: Leg, opensim_csv: Optional[str] = None) 
                title=f"{title}, hip flexion {leg.hip_flexion_deg:g} deg" + (" (dots: OpenSim 4.6)" if ref else ""))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
-    return _save(fig, out_dir, "knee_moment_arms.png")
+    return save_figure(fig, out_dir, "knee_moment_arms.png")
 
 
 def draw_fascicle_ranges(out_dir: str, leg: Leg) -> str:
@@ -48,7 +48,7 @@ def draw_fascicle_ranges(out_dir: str, leg: Leg) -> str:
            title=f"Passive-equilibrium fascicle length, hip flexion {leg.hip_flexion_deg:g} deg")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=3)
-    return _save(fig, out_dir, "knee_fascicle_lengths.png")
+    return save_figure(fig, out_dir, "knee_fascicle_lengths.png")
 
 
 def draw_inverse_dynamics(out_dir: str, leg: Leg) -> str:
@@ -63,7 +63,7 @@ def draw_inverse_dynamics(out_dir: str, leg: Leg) -> str:
     for a in (a1, a2):
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
-    return _save(fig, out_dir, "knee_inverse_dynamics.png")
+    return save_figure(fig, out_dir, "knee_inverse_dynamics.png")
 
 
 def draw_all(out_dir: str, opensim_csv: Optional[str] = None) -> List[str]:

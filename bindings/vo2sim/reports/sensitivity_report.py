@@ -11,8 +11,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .files import write_text_atomically  # noqa: E402
-from .report import _png, describe_search, html_page, image_sections, plot_measured_thigh_vo2, write_pngs  # noqa: E402
+from ..files import write_text_atomically  # noqa: E402
+from .report import png_base64, describe_search, html_page, image_sections, plot_measured_thigh_vo2, write_pngs  # noqa: E402
 
 __all__ = ["write_sensitivity_report"]
 
@@ -39,7 +39,7 @@ def _upper_limit_figure(doc: dict) -> str:
            title="VO2 against the knee range's upper limit (open: not acceptable)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _png(fig)
+    return png_base64(fig)
 
 
 def _economy_figure(doc: dict) -> str:
@@ -60,7 +60,7 @@ def _economy_figure(doc: dict) -> str:
            title="nominal, least and most economical quadriceps")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    return _png(fig)
+    return png_base64(fig)
 
 
 def _cost(doc: dict) -> str:

@@ -16,9 +16,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .files import write_bytes_atomically, write_text_atomically  # noqa: E402
-from .predict.documents import WINNER_TOLERANCE, search_rate_W  # noqa: E402
-from .study import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, load_thigh_vo2_data  # noqa: E402
+from ..files import write_bytes_atomically, write_text_atomically  # noqa: E402
+from ..predict.documents import WINNER_TOLERANCE, search_rate_W  # noqa: E402
+from ..study import ERROR_LIMIT_DEG2S, INFEASIBLE_OFFSET, load_thigh_vo2_data  # noqa: E402
 
 __all__ = ["write_report", "write_figures"]
 
@@ -61,7 +61,7 @@ def plot_measured_thigh_vo2(ax, label_suffix: str = "(mean +- SD)", resting_offs
                    label=f"vo2sim: resting offset added ({1000 * resting_offset_L_min:.1f} mL/min)")
 
 
-def _png(fig) -> str:
+def png_base64(fig) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
     plt.close(fig)
@@ -90,7 +90,7 @@ def _population_figure(load: dict) -> str:
     axes[0][0].set_ylabel("movement error (deg^2 s per cycle)")
     axes[0][-1].legend(fontsize=8)
     fig.suptitle(f"{load['load_W']:g} W, trial {trial['trial']}: population movement error vs energy")
-    return _png(fig)
+    return png_base64(fig)
 
 
 def _pulses_figure(load: dict) -> str:
@@ -110,12 +110,12 @@ def _pulses_figure(load: dict) -> str:
     a2.set_xlabel("time (s)")
     a2.set_title("excitation pulses (bar height = amplitude)")
     fig.suptitle(f"{load['load_W']:g} W: the winner")
-    return _png(fig)
+    return png_base64(fig)
 
 
 def _vo2_figures(doc: dict, variants: Sequence[dict] = ()) -> List[str]:
     """The knee-extensor VO2 figure (with each of `variants` beside the default: a row of
-    vo2sim.causes.causes_table, its name, loads_W, vo2_knee_extensors_L_min and acceptable) and
+    vo2sim.analyses.causes.causes_table, its name, loads_W, vo2_knee_extensors_L_min and acceptable) and
     the pulmonary VO2 figure."""
     loads = [l["load_W"] for l in doc["loads"]]
     ke = [l["vo2_knee_extensors_L_min"] for l in doc["loads"]]
@@ -139,14 +139,14 @@ def _vo2_figures(doc: dict, variants: Sequence[dict] = ()) -> List[str]:
     ax.set_ylabel("VO2 (L/min)")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     ax.set_title("knee-extensor VO2 (open circles: kinematics not acceptable)")
-    f1 = _png(fig)
+    f1 = png_base64(fig)
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(loads, pul, "-o", color="tab:purple", label="vo2sim: pulmonary VO2 rise")
     ax.set_xlabel("ergometer load (W)")
     ax.set_ylabel("VO2 rise from rest (L/min)")
     ax.set_title("pulmonary VO2 rise (no measured data available)")
     ax.legend(fontsize=8)
-    return [f1, _png(fig)]
+    return [f1, png_base64(fig)]
 
 
 def _energy_figure(doc: dict) -> str:
@@ -174,7 +174,7 @@ def _energy_figure(doc: dict) -> str:
     a2.set_xticklabels([f"{l['load_W']:g} W" for l in loads])
     a2.set_title(f"per term ({loads[0].get('energetics_model', 'tsianos2012')})")
     a2.legend(fontsize=8)
-    return _png(fig)
+    return png_base64(fig)
 
 
 def _trial_curve(trial: dict, constrained: bool):
@@ -215,7 +215,7 @@ def _convergence_figure(doc: dict) -> str:
         ax.legend(fontsize=6)
     axes[0][0].set_ylabel("best acceptable rate so far (W)" if constrained else "best cost so far")
     fig.suptitle("Convergence: each trial's best against the simulations spent (gaps: nothing acceptable yet)")
-    return _png(fig)
+    return png_base64(fig)
 
 
 def _convergence_table(doc: dict) -> str:
@@ -303,9 +303,9 @@ def _html_table(head, rows) -> str:
 
 
 def _decomposition_section(doc: dict, task) -> str:
-    """Where the energy goes at 0, 11 and 23.5 W (vo2sim.decomposition; docs/validity.md), when
+    """Where the energy goes at 0, 11 and 23.5 W (vo2sim.analyses.decomposition; docs/validity.md), when
     the run includes those loads; the winners are simulated once more for it."""
-    from . import decomposition as dc
+    from ..analyses import decomposition as dc
     if not dc.has_decomposition_loads(doc):
         return ""
     title = "<h2>Where the energy goes: " + ", ".join(f"{w:g}" for w in dc.DECOMPOSITION_LOADS_W) + " W</h2>"
@@ -334,14 +334,14 @@ cycle of {decs[0].period_s:g} s. The measured thigh VO2 is a check, never an inp
 
 def write_report(doc: dict, out_dir: str, task=None, variants: Sequence[dict] = ()) -> str:
     """Write out_dir/report.html atomically; return its path. `variants` (rows of
-    vo2sim.causes.causes_table) are drawn beside the prediction in the knee-extensor VO2 figure."""
+    vo2sim.analyses.causes.causes_table) are drawn beside the prediction in the knee-extensor VO2 figure."""
     imgs = [("Convergence per load", _convergence_figure(doc))]
     for l in doc["loads"]:
         imgs.append((f"Optimization at {l['load_W']:g} W", _population_figure(l)))
     mid = doc["loads"][len(doc["loads"]) // 2]
     if "series" not in mid:  # a documented copy keeps no series (optional in the schema): remake it
-        from .decomposition import task_for_results
-        from .predict.documents import SERIES_INTERVAL_S, simulate_winner, winner_series
+        from ..predict.documents import task_for_results
+        from ..predict.documents import SERIES_INTERVAL_S, simulate_winner, winner_series
         r = simulate_winner(task if task is not None else task_for_results(doc), mid["parameters"], mid["load_W"],
                             doc["settings"]["num_cycles"], output_interval_s=SERIES_INTERVAL_S)
         mid = dict(mid, series=winner_series(r))

@@ -31,17 +31,17 @@ from typing import Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from . import _core
-from .evaluate import TaskSpec
-from .model_variant import base_model_json, model_variant
-from .predict.documents import read_results
-from .study import load_thigh_vo2_data
-from .task import QUADRICEPS
+from .. import _core
+from ..evaluate import TaskSpec
+from ..model_variant import base_model_json, model_variant
+from ..predict.documents import read_results
+from ..study import load_thigh_vo2_data
+from ..task import QUADRICEPS
 
 __all__ = ["CAUSES", "COMBINATIONS", "Cause", "KINDS", "calibrated_ergometer_constant", "cause", "causes_table",
            "markdown_table", "measured_at_L_min", "measured_slope_L_min_per_W", "peak_extension_speed_deg_s",
-           "plot_table", "reoptimized_setup", "resting_offsets_L_min", "run_reoptimized",
-           "same_motion_rates", "slope_L_min_per_W", "table_figure", "write_table"]
+           "reoptimized_setup", "resting_offsets_L_min", "run_reoptimized",
+           "same_motion_rates", "slope_L_min_per_W", "write_table"]
 
 KINDS = ("conversion", "same motions", "re-optimized", "combined")
 
@@ -131,7 +131,7 @@ def calibrated_ergometer_constant(model_json: Optional[str] = None) -> float:
     """The ergometer law's c at which it absorbs exactly the nominal load P on the target motion
     (the study's sinusoid): c x (absorbed / P) with the model's own c; the absorbed power is linear
     in P, so any load gives it (computed at 23.5 W)."""
-    from .leg import Leg
+    from ..leg import Leg
     model = _core.KneeModel.parse(model_json or base_model_json(), "<model>")
     load = 23.5
     absorbed = Leg(model).inverse_dynamics(load).ergometer_mean_power_W
@@ -143,7 +143,7 @@ def calibrated_ergometer_constant(model_json: Optional[str] = None) -> float:
 def reoptimized_setup(c: Cause, base_settings=None):
     """(PredictSettings, TaskSpec) of a re-optimized cause: the base settings (default: the
     converged preset, seed 0, as the committed default run) with the cause's change."""
-    from .predict import PRESETS
+    from ..predict import PRESETS
     if c.kind != "re-optimized":
         raise _core.InvalidParameterError(f"causes: invalid cause = {c.name!r}: it is a {c.kind} variant, "
                                           f"not re-optimized")
@@ -166,7 +166,7 @@ def reoptimized_setup(c: Cause, base_settings=None):
 
 def run_reoptimized(c: Cause, out_dir: str, *, resume: bool = False, base_settings=None, **predict_options) -> dict:
     """Run the cause's vo2sim predict (checkpointed, resumable) and return its results."""
-    from .predict import predict
+    from ..predict import predict
     s, spec = reoptimized_setup(c, base_settings)
     return predict(s, out_dir, resume=resume, spec=spec, **predict_options)
 
@@ -194,9 +194,9 @@ def same_motion_rates(doc: dict, names: Optional[Sequence[str]] = None) -> Dict[
     established model (integrated in the simulation, as ``vo2sim predict --energetics`` prices
     it); the energy does not act on the dynamics, so the motion is the same (its movement error
     is recorded to show it)."""
-    from .decomposition import task_for_results
-    from .predict.documents import simulate_winner
-    from .task import KneeTask
+    from ..predict.documents import task_for_results
+    from ..predict.documents import simulate_winner
+    from ..task import KneeTask
     chosen = [c for c in CAUSES if c.kind == "same motions" and (names is None or c.name in names)]
     task = task_for_results(doc)
     st = doc["settings"]
@@ -232,8 +232,8 @@ def peak_extension_speed_deg_s(doc: dict) -> List[float]:
     model variant travels in the settings) simulated at the winner tolerance with a 1 ms series.
     The target's is 40 deg x 2 pi / 1 s = 251 deg/s; how far below it a winner stays is what it
     saves on an ergometer whose resistance grows with the speed."""
-    from .decomposition import task_for_results
-    from .predict.documents import simulate_winner
+    from ..predict.documents import task_for_results
+    from ..predict.documents import simulate_winner
     task = task_for_results(doc)
     return [_peak_extension_speed_deg_s(simulate_winner(task, load["parameters"], load["load_W"],
                                                         doc["settings"]["num_cycles"], output_interval_s=1e-3),
@@ -376,54 +376,5 @@ def markdown_table(table: dict) -> str:
 
 
 def write_table(table: dict, path: str) -> None:
-    from .files import write_json_atomically
+    from ..files import write_json_atomically
     write_json_atomically(path, table)
-
-
-def plot_table(table: dict, path: str, names: Optional[Sequence[str]] = None) -> None:
-    """Write table_figure(table, names) to `path` (PNG)."""
-    import matplotlib.pyplot as plt
-    fig = table_figure(table, names)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-
-
-def table_figure(table: dict, names: Optional[Sequence[str]] = None):
-    """VO2 against load for the default and each variant (open markers: not acceptable), with the
-    measured thigh VO2 (mean +- SD): the energetics variants in the right panel, the others in
-    the left, the default in both; a variant above 1 L/min is named instead of drawn. `names`:
-    the variants to draw (default: every one). Returns the matplotlib Figure."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from .report import plot_measured_thigh_vo2
-    fig, axes = plt.subplots(1, 2, figsize=(14, 5.5), sharey=True)
-    top = 1.0  # L/min: the data's range with room; a variant above it is named, not drawn off the scale
-    off_scale = []
-    for r in table["rows"]:
-        if names is not None and r["name"] not in names and r["name"] != "default":
-            continue
-        x, y = np.asarray(r["loads_W"]), np.asarray(r["vo2_knee_extensors_L_min"])
-        ok = np.asarray(r["acceptable"])
-        panels = axes if r["name"] == "default" else [axes[1] if r["item"] == "energetics" else axes[0]]
-        if np.nanmax(y) > top:
-            off_scale.append(f"{r['name']}: {np.nanmin(y):.2f}-{np.nanmax(y):.2f} L/min")
-            continue
-        for ax in panels:
-            if r["name"] == "default":
-                style = dict(lw=2.5, color="k")
-            else:
-                style = dict(lw=1.2, ls="--" if r["kind"] in ("same motions", "conversion") else "-")
-            line, = ax.plot(x, y, marker="o", label=f"{r['name']} ({r['kind']})", **style)
-            ax.plot(x[~ok], y[~ok], "o", mfc="white", color=line.get_color())
-    for ax, title in zip(axes, ("ergometer, movement error, tendon, VO2 conversion", "energetics")):
-        plot_measured_thigh_vo2(ax)
-        ax.set_xlabel("ergometer load (W)")
-        ax.set_title(f"{title} (open: kinematics not acceptable)", fontsize=10)
-        ax.legend(fontsize=7, loc="upper left")
-    axes[0].set_ylabel("knee-extensor VO2 (L/min)")
-    axes[0].set_ylim(0, top)
-    if off_scale:
-        axes[1].text(0.98, 0.02, "off the scale: " + "; ".join(off_scale), transform=axes[1].transAxes,
-                     ha="right", va="bottom", fontsize=7)
-    return fig

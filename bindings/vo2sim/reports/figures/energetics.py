@@ -12,9 +12,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .. import _core  # noqa: E402
-from ..muscle import Muscle  # noqa: E402
-from .muscle_curves import _fiber_type_rates, _save  # noqa: E402
+from ... import _core  # noqa: E402
+from ...muscle import Muscle  # noqa: E402
+from .muscle_curves import fiber_type_rates, save_figure  # noqa: E402
 
 SETS = (("tsianos2012_human", "-", "human (default)"), ("tsianos2012_human_barclay96", "-.", "human, peak 0.425"),
         ("tsianos2012_transcribed", "--", "transcribed"))
@@ -38,7 +38,7 @@ def draw_energy_and_efficiency(out_dir: str, table_path: str) -> List[str]:
     for k, (ft, frac) in enumerate((("slow", 1.0), ("fast", 0.0))):
         V = np.linspace(getattr(db, ft).Vmax_L0_per_s * 0.98, 0.0, 150)
         for name, ls, label in SETS:
-            r = _fiber_type_rates(frac, V, energetics=name)
+            r = fiber_type_rates(frac, V, energetics=name)
             init = r["activation"] + r["cross_bridge"]
             ax1[k].plot(V, init, color=COL[ft], ls=ls, lw=2, label=f"{label}: initial")
             ax1[k].plot(V, r["total"], color="0.3", ls=ls, label=f"{label}: total")
@@ -82,8 +82,8 @@ def draw_energy_and_efficiency(out_dir: str, table_path: str) -> List[str]:
             a.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.12))
     fig1.suptitle("Energy rate against velocity: the built-in sets", y=1.02)
     fig2.suptitle("Initial (work / initial energy) and overall (work / total) efficiency", y=1.02)
-    return [_save(fig1, out_dir, "energetics_rate_vs_velocity.png"),
-            _save(fig2, out_dir, "energetics_efficiency_vs_velocity.png")]
+    return [save_figure(fig1, out_dir, "energetics_rate_vs_velocity.png"),
+            save_figure(fig2, out_dir, "energetics_efficiency_vs_velocity.png")]
 
 
 def draw_isometric_vs_excitation(out_dir: str, table_path: str) -> str:
@@ -113,7 +113,7 @@ def draw_isometric_vs_excitation(out_dir: str, table_path: str) -> str:
            title="Vastus lateralis at L0, steady isometric (ATP x 34 kJ/mol for the data)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    return _save(fig, out_dir, "energetics_isometric_vs_excitation.png")
+    return save_figure(fig, out_dir, "energetics_isometric_vs_excitation.png")
 
 
 def draw_all(out_dir: str, table_path: str) -> List[str]:

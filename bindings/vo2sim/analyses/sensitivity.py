@@ -42,14 +42,14 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from . import _core
-from .evaluate import DEFAULT_WORKER_TIMEOUT_S, TaskSpec, make_evaluator
-from .files import read_document, record_settings, write_json_atomically
-from .model_variant import MUSCLE_PARAMETERS, base_model_json as _base_model_json, model_variant
-from .predict import PRESETS, PredictSettings, continuation_rule_fields, predict
-from .progress import tell
-from .runguard import guarded_run
-from .task import QUADRICEPS
+from .. import _core
+from ..evaluate import DEFAULT_WORKER_TIMEOUT_S, TaskSpec, make_evaluator
+from ..files import read_document, record_settings, write_json_atomically
+from ..model_variant import MUSCLE_PARAMETERS, base_model_json as _base_model_json, model_variant
+from ..predict import PRESETS, PredictSettings, continuation_rule_fields, predict
+from ..progress import tell
+from ..runguard import guarded_run
+from ..task import QUADRICEPS
 
 __all__ = ["CASES", "Case", "SENSITIVITY_LOADS_W", "SENSITIVITY_PRESETS", "SENSITIVITY_CONVERGED_RESTARTS",
            "dynamic_moment_capacity", "economy_search", "find_extremes", "case_model", "model_variant",
@@ -146,7 +146,7 @@ def _curves(model_json: str, code: str, config: Dict[str, float], angle_step_deg
     the task's lengths passively (its passive fascicle would leave the model's valid range
     somewhere: past Lmax, or below the shortest length; the model cannot put such a leg in the
     task's posture, so it is not a candidate)."""
-    from .leg import Leg, to_knee_angle_rad
+    from ..leg import Leg, to_knee_angle_rad
     try:
         variant = _core.KneeModel.parse(model_variant(model_json, quadriceps={code: config}), "<economy>")
     except _core.DataFileError:
@@ -233,7 +233,7 @@ def moment_capacity(model_json: str, loads_W: Sequence[float]) -> Optional[dict]
     bound, no excitation can follow the target. Per load: the peak need, the largest ratio of
     need to capacity and its angle, and the share of the cycle (and the angles) where the need
     exceeds the capacity. None when a muscle cannot hold the task's lengths."""
-    from .leg import Leg
+    from ..leg import Leg
     model = _core.KneeModel.parse(model_json, "<capacity>")
     leg = Leg(model)
     cycles = [leg.inverse_dynamics(float(load)) for load in loads_W]
@@ -297,7 +297,7 @@ def dynamic_moment_capacity(model_json: str, loads_W: Sequence[float], samples_p
     dynamics, vo2sim.Leg), and the isometric capacity at the same angles for comparison. Per load:
     the largest need over capacity, its angle and knee speed, and the share of the cycle where the
     need exceeds it; and at that angle each muscle's fascicle length, velocity and force."""
-    from .leg import Leg, to_knee_angle_rad
+    from ..leg import Leg, to_knee_angle_rad
     model = _core.KneeModel.parse(model_json, "<capacity>")
     leg = Leg(model)
     cycles = [leg.inverse_dynamics(float(load), samples_per_cycle=samples_per_cycle) for load in loads_W]
@@ -355,7 +355,7 @@ def run_sensitivity(out_dir: str, settings: PredictSettings = SENSITIVITY_PRESET
                     log=sys.stderr, after_case: Optional[Callable[[str], None]] = None,
                     economy: Optional[dict] = None, worker_timeout_s: float = DEFAULT_WORKER_TIMEOUT_S) -> dict:
     """Every case in out_dir/cases/NAME (a predict run each, same seeds), then sensitivity.json,
-    returned (the caller writes the report: vo2sim.sensitivity_report.write_sensitivity_report); a case whose results.json exists is read, not redone (with ``resume``;
+    returned (the caller writes the report: vo2sim.reports.sensitivity_report.write_sensitivity_report); a case whose results.json exists is read, not redone (with ``resume``;
     without it, an out_dir holding cases is refused). The study holds out_dir's lock, and a
     SIGINT, SIGTERM or SIGHUP stops it at the next checkpoint of its current case
     (vo2sim.runguard), to be continued with ``resume``."""
