@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Regenerate the external reference numbers the tests compare with (tests/data/README.md).
 
-    .venv/bin/python scripts/make_test_reference_data.py [--shared ../shared/reference] [--out tests/data]
+    .venv/bin/python scripts/make_test_reference_data.py [--reference DIR] [--out tests/data]
 
 Reads OpenSim's gait2392 model (the gait2392 model distributed with OpenSim, Delp et al. 1990:
 gait2392_thelen2003muscle.osim in the 4.0 format and gait2392_simbody.osim in the 3.x format,
@@ -52,7 +52,6 @@ import sys
 import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-DEFAULT_SHARED = ROOT.parent / "shared" / "reference"
 MODEL = ROOT / "models" / "knee" / "tsianos2016_knee.json"
 FORWARD = ROOT / "bindings" / "vo2sim" / "benchmarks" / "opensim_knee_forward.py"
 DATA = ROOT / "tests" / "data"
@@ -335,8 +334,8 @@ def _write_json(path: pathlib.Path, doc: dict) -> None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--shared", default=str(DEFAULT_SHARED),
-                    help="the read-only reference material, with osim/ (default: %(default)s)")
+    ap.add_argument("--reference", metavar="DIR",
+                    help="the reference material, with osim/ (default: $VO2SIM_REFERENCE_DIR)")
     ap.add_argument("--out", default=str(DATA), help="where to write (default: %(default)s)")
     ap.add_argument("--opensim-worker", metavar="OSIM", help=argparse.SUPPRESS)
     ap.add_argument("--knee", action="store_true", help=argparse.SUPPRESS)
@@ -345,7 +344,8 @@ def main() -> int:
         opensim_worker(a.opensim_worker, a.knee)
         return 0
 
-    shared = pathlib.Path(a.shared).resolve()
+    from vo2sim.inputs import reference_dir
+    shared = pathlib.Path(reference_dir(a.reference)).resolve()
     out_dir = pathlib.Path(a.out)
     inputs = {key: shared / rel for key, rel in OSIM_FILES.items()}
     extraction_path, csv_path = shared / "knee_model_delp1990.json", shared / "delp_knee_moment_arms.csv"

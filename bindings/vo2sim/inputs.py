@@ -17,7 +17,14 @@ from typing import Optional
 
 from . import _core
 
-__all__ = ["read_bytes", "read_text", "check_readable"]
+__all__ = ["read_bytes", "read_text", "check_readable", "REFERENCE_ENVIRONMENT", "reference_dir"]
+
+#: The environment variable naming the folder of reference material that the maintainers' scripts
+#: regenerate committed data from (scripts/models/, scripts/make_test_reference_data.py): OpenSim's
+#: gait2392 model (Delp et al. 1990), as osim/gait2392_thelen2003muscle.osim, and OpenSim 4.6's
+#: knee moment arms and path lengths of it, delp_knee_moment_arms.csv; read-only, never copied
+#: into the project (tests/data/README.md). vo2sim's commands never read it.
+REFERENCE_ENVIRONMENT = "VO2SIM_REFERENCE_DIR"
 
 
 def _refuse(path: str, what: str, problem: str):
@@ -95,3 +102,17 @@ def read_text(path: "str | os.PathLike", what: str, limit: int) -> str:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         _refuse(os.fspath(path), what, f"not UTF-8 (byte 0x{data[e.start]:02x} at offset {e.start})")
+
+
+def reference_dir(explicit: Optional[str] = None) -> str:
+    """The reference folder: ``explicit`` (a script's --reference), else $VO2SIM_REFERENCE_DIR;
+    a DataFileError naming both when neither is given or the folder is not one."""
+    path = explicit or os.environ.get(REFERENCE_ENVIRONMENT, "")
+    if not path:
+        e = _core.DataFileError(f"no reference folder: give --reference DIR or ${REFERENCE_ENVIRONMENT} (the folder "
+                                f"holding osim/gait2392_thelen2003muscle.osim and delp_knee_moment_arms.csv)")
+        e.file, e.key_path, e.line = "", "", 0
+        raise e
+    if not os.path.isdir(path):
+        _refuse(path, "reference folder", "it is not a directory")
+    return path

@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Build vo2sim's default knee-extension model, models/knee/tsianos2016_knee.json.
 
-    .venv/bin/python scripts/models/build_knee_model.py [--osim FILE] [--out FILE]
+    .venv/bin/python scripts/models/build_knee_model.py --osim FILE [--out FILE]
 
-Reads the OpenSim gait2392 model (../shared/reference/osim/gait2392_thelen2003muscle.osim,
-Delp et al. 1990 geometry; read-only reference material, never copied into the project) with
+Reads the OpenSim gait2392 model (gait2392_thelen2003muscle.osim from opensim-org/opensim-models,
+Models/Gait2392_Simbody/, Delp et al. 1990 geometry: --osim FILE or $VO2SIM_GAIT2392_OSIM; never
+copied into the project, tests/data/README.md) with
 vo2sim's .osim importer, keeps the right leg (pelvis, femur, tibia, talus, calcaneus, toes and
 their joints) and the 13 muscles that cross the knee, and replaces gait2392's muscle parameters
 by the study's Table 1 (models/muscles/tsianos2016_table1_source.json: F0, L0, tendon slack,
@@ -27,7 +28,6 @@ import sys
 import numpy as np
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-DEFAULT_OSIM = ROOT.parent / "shared/reference/osim/gait2392_thelen2003muscle.osim"
 OUT = ROOT / "models/knee/tsianos2016_knee.json"
 TABLE = ROOT / "models/muscles/tsianos2016_table1_source.json"
 
@@ -51,15 +51,16 @@ def sha256(path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--osim", default=str(DEFAULT_OSIM))
+    from vo2sim.benchmarks.bench import GAIT2392, OSIM_ENVIRONMENT, find_osim
+    ap.add_argument("--osim", help=f"gait2392 (default: ${OSIM_ENVIRONMENT}; {GAIT2392})")
     ap.add_argument("--out", default=str(OUT))
     a = ap.parse_args()
     from vo2sim import osim as osim_import
     import vo2sim
 
-    if not pathlib.Path(a.osim).exists():
-        print(f"error: {a.osim} not found (this script reads the read-only reference model in ../shared)",
-              file=sys.stderr)
+    a.osim = find_osim(a.osim)
+    if a.osim is None:
+        print(f"error: give --osim FILE or ${OSIM_ENVIRONMENT}: {GAIT2392}", file=sys.stderr)
         return 1
     m = osim_import.read_osim(a.osim)
     kept = set(BODIES) | set(JOINTS) | set(MUSCLES.values())
@@ -121,7 +122,7 @@ def main():
                        "OpenSim gait2392, hip flexion fixed at 70 deg, ankle neutral, knee free, the 13 knee "
                        "muscles with the study's Table 1 parameters, and the knee-extension ergometer.",
         "generated_by": "scripts/models/build_knee_model.py",
-        "input_file": {"path": "../shared/reference/osim/" + pathlib.Path(a.osim).name, "sha256": sha256(a.osim),
+        "input_file": {"path": pathlib.Path(a.osim).name, "sha256": sha256(a.osim),
                        "format_version": m.version},
         "sources": {
             "OSIM": "OpenSim gait2392_thelen2003muscle.osim, opensim-org/opensim-models @ 20a888b9 "

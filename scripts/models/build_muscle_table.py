@@ -3,8 +3,9 @@
 
 Inputs:
   models/muscles/tsianos2016_table1_source.json   the study's Table 1 (F0, L0, tendon slack), typed once
-  ../shared/reference/delp_knee_moment_arms.csv   OpenSim 4.6 gait2392 path lengths, hip flexion 70 deg,
-                                                  knee flexion 0..120 deg (read-only reference material)
+  REFERENCE/delp_knee_moment_arms.csv            OpenSim 4.6 gait2392 path lengths, hip flexion 70 deg,
+                                                  knee flexion 0..120 deg (REFERENCE: --reference DIR or
+                                                  $VO2SIM_REFERENCE_DIR, vo2sim.inputs.REFERENCE_ENVIRONMENT)
 
 Derived here, with the rule recorded in the output:
   path_length_max_m   maximal musculotendon path length over the knee's range, for muscles that cross only
@@ -13,7 +14,7 @@ Derived here, with the rule recorded in the output:
                       cross the hip or ankle the maximum depends on those joints' ranges, which this table
                       does not have; they get no value here and the knee model supplies one.
 
-Run:  python3 scripts/models/build_muscle_table.py
+Run:  .venv/bin/python scripts/models/build_muscle_table.py [--reference DIR]
 """
 import csv
 import json
@@ -22,15 +23,23 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SOURCE = ROOT / "models/muscles/tsianos2016_table1_source.json"
-CSV = ROOT.parent / "shared/reference/delp_knee_moment_arms.csv"
 OUT = ROOT / "models/muscles/tsianos2016_table1.json"
 KNEE_ONLY = ("VL", "VI", "VM", "BFsh")
 
 
 def main() -> int:
+    import argparse
+    from vo2sim import DataFileError
+    from vo2sim.inputs import reference_dir
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--reference", metavar="DIR", help="the reference folder (default: $VO2SIM_REFERENCE_DIR)")
+    try:
+        CSV = pathlib.Path(reference_dir(ap.parse_args().reference)) / "delp_knee_moment_arms.csv"
+    except DataFileError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
     if not CSV.exists():
-        print(f"error: {CSV} not found: this script needs the read-only reference data in ../shared",
-              file=sys.stderr)
+        print(f"error: {CSV} not found", file=sys.stderr)
         return 1
     src = json.loads(SOURCE.read_text())
     with CSV.open() as f:

@@ -1,4 +1,5 @@
 """The README opens with the two commands, and .ci/run runs the test one."""
+import pathlib
 import subprocess
 
 from conftest import ROOT
@@ -20,14 +21,17 @@ def test_ci_runs_the_readme_test_command():
     assert "README.md" in (ROOT / ".ci" / "run").read_text()
 
 
-def test_the_package_and_the_library_do_not_depend_on_the_reference_folder():
-    """The project stands on its own: no source of the package or the C++ library names the
-    read-only reference folder beside it (the OpenSim baseline's gait2392 comes from --osim or
-    $VO2SIM_GAIT2392_OSIM)."""
+def test_no_source_depends_on_the_reference_folder():
+    """The project stands on its own: no source of the package, the C++ library, the scripts or
+    the tests names the read-only reference folder beside it (gait2392 comes from --osim or
+    $VO2SIM_GAIT2392_OSIM, the maintainers' reference folder from --reference or
+    $VO2SIM_REFERENCE_DIR)."""
     found = []
-    for folder in ("bindings", "plugin"):
+    for folder in ("bindings", "plugin", "scripts", "tests"):
         for p in (ROOT / folder).rglob("*"):
-            if p.suffix in (".py", ".cpp", ".h", ".txt", ".cmake") and p.is_file():
+            if p == pathlib.Path(__file__).resolve():
+                continue  # this test names what it looks for
+            if p.suffix in (".py", ".cpp", ".h", ".txt", ".cmake", ".sh") and p.is_file():
                 text = p.read_text(encoding="utf-8", errors="replace")
                 if "../shared" in text or "shared/reference" in text or '"shared", "reference"' in text:
                     found.append(str(p.relative_to(ROOT)))

@@ -352,7 +352,11 @@ def test_documented_sensitivity_table(name, restarts):
             # The study's ergometer constant as a named option (study_constant) came into the
             # built-in model after these runs; it is not read unless a variant asks for it.
             built["ergometer"].pop("study_constant", None)
-            assert json.loads(run["settings"]["model_json"]) == built
+            # The gait2392 file's provenance record changed its wording after these runs (its
+            # name, where it was a path in a folder outside the project), not its hash.
+            ran = json.loads(run["settings"]["model_json"])
+            assert ran.pop("input_file")["sha256"] == built.pop("input_file")["sha256"]
+            assert ran == built
         task = task_for_results(run)
         for load, want in zip(run["loads"], documented["loads"]):
             r = simulate_winner(task, load["parameters"], load["load_W"], run["settings"]["num_cycles"])
