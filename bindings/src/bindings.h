@@ -39,12 +39,6 @@ inline py::dict integratorStatistics(long steps, long rhsEvaluations, long jacob
     return stats;
 }
 
-/// Muscle options from their Python names (shared by every binding that builds muscles).
-vo2sim::Tsianos2012Muscle::Options makeMuscleOptions(const std::string& recruitment, int unitsPerFiberType,
-                                                     const std::string& activationScaling,
-                                                     const std::string& lengthening, const std::string& recovery,
-                                                     const std::string& velocityNormalization, bool includeBasal);
-
 void bindMuscle(py::module_& m);
 void bindKnee(py::module_& m);
 void bindTask(py::module_& m);

@@ -7,7 +7,9 @@
 #include "vo2sim/MuscleExperiment.h"
 #include "vo2sim/Tsianos2012Muscle.h"
 
+#include <algorithm>
 #include <array>
+#include <iterator>
 
 namespace vo2sim_py {
 
@@ -100,23 +102,114 @@ void bindResults(py::module_& m) {
 
 }  // namespace
 
-Tsianos2012Muscle::Options makeMuscleOptions(const std::string& recruitment, int unitsPerFiberType,
-                                             const std::string& activationScaling, const std::string& lengthening,
-                                             const std::string& recovery, const std::string& velocityNormalization,
-                                             bool includeBasal) {
-    Tsianos2012Muscle::Options o;
-    o.recruitment = parseRecruitment(recruitment);
-    o.unitsPerFiberType = unitsPerFiberType;
-    o.energetics.activationScaling = parseActivationScaling(activationScaling);
-    o.energetics.lengthening = parseLengtheningModel(lengthening);
-    o.energetics.recovery = parseRecovery(recovery);
-    o.energetics.velocityNormalization = parseVelocityNormalization(velocityNormalization, "velocity_normalization");
-    o.energetics.includeBasal = includeBasal;
-    return o;
+namespace {
+
+// An integer option from Python: a bool or a float is refused by name, not by pybind11's signature
+// message.
+int toOptionInteger(py::handle value, const char* name) {
+    if (PyBool_Check(value.ptr()) || !PyIndex_Check(value.ptr()))
+        throw InvalidParameter("muscle options", name, std::string(py::str(py::repr(value))), "must be an integer");
+    return value.cast<int>();
 }
+
+// The options of every muscle a binding builds (a Tsianos2012Muscle, a knee task's 13), one class
+// whose defaults are the C++ struct's: Tsianos2012Muscle::Options and its energetics options,
+// flattened, each enumerated option by its name (vo2sim/Tsianos2012Muscle.h, Tsianos2012Energetics.h).
+void bindMuscleOptions(py::module_& m) {
+    using O = Tsianos2012Muscle::Options;
+    py::class_<O> o(m, "MuscleOptions",
+                    "The energetic muscle's modelling options (Tsianos2012Muscle::Options and its energetics "
+                    "options; docs/muscle_model.md): MuscleOptions(**fields), every field defaulting to the C++ "
+                    "struct's. `choices` lists each enumerated option's names, `fields` every field in order.");
+    auto named = [&o](const char* name, auto get, auto set, const char* doc) {
+        o.def_property(name, [get](const O& x) { return getOptionName(get(x)); },
+                       [set](O& x, const std::string& value) { set(x, value); }, doc);
+    };
+    named("recruitment", [](const O& x) { return x.recruitment; },
+          [](O& x, const std::string& v) { x.recruitment = parseRecruitment(v); },
+          "lumped (Tsianos 2012: one unit per fibre type, the default) or natural_discrete (units_per_fiber_type "
+          "equal-PCSA motor units per type, Virtual Muscle 4's)");
+    o.def_property("units_per_fiber_type", [](const O& x) { return x.unitsPerFiberType; },
+                   [](O& x, py::handle v) { x.unitsPerFiberType = toOptionInteger(v, "units_per_fiber_type"); },
+                   "motor units per fibre type with natural_discrete recruitment");
+    named("activation_scaling", [](const O& x) { return x.energetics.activationScaling; },
+          [](O& x, const std::string& v) { x.energetics.activationScaling = parseActivationScaling(v); },
+          "what the activation energy scales with: af_at_optimal_length (default), af_at_current_length, firing_rate");
+    named("lengthening", [](const O& x) { return x.energetics.lengthening; },
+          [](O& x, const std::string& v) { x.energetics.lengthening = parseLengtheningModel(v); },
+          "cross-bridge energy while lengthening: from_coefficients (the set's declared model, default), "
+          "linear_clamped, linear_with_floor");
+    named("recovery", [](const O& x) { return x.energetics.recovery; },
+          [](O& x, const std::string& v) { x.energetics.recovery = parseRecovery(v); },
+          "recovery energy: instantaneous (r x the initial energy at every instant, default) or first_order_lag");
+    named("velocity_normalization", [](const O& x) { return x.energetics.velocityNormalization; },
+          [](O& x, const std::string& v) {
+              x.energetics.velocityNormalization = parseVelocityNormalization(v, "velocity_normalization");
+          },
+          "the velocity unit of the cross-bridge rate: from_coefficients (the set's, default), L0_per_s, V05, Vmax");
+    o.def_property("include_basal", [](const O& x) { return x.energetics.includeBasal; },
+                   [](O& x, bool v) { x.energetics.includeBasal = v; },
+                   "add the coefficient set's resting (basal) rate; False (default): the net cost");
+    o.def_readwrite("min_fascicle_length", &O::minFascicleLength,
+                    "the shortest valid fascicle length (L0 units), away from the 1/L terms' pole");
+    o.def_readwrite("max_length_factor", &O::maxLengthFactor,
+                    "the longest valid fascicle length as a fraction of the smallest nf1/(nf1 - nf0)");
+    static const char* const kFields[] = {"recruitment", "units_per_fiber_type", "activation_scaling", "lengthening",
+                                          "recovery", "velocity_normalization", "include_basal",
+                                          "min_fascicle_length", "max_length_factor"};
+    o.def_property_readonly_static("fields", [](py::handle) {
+        py::tuple t(std::size(kFields));
+        for (std::size_t i = 0; i < std::size(kFields); ++i) t[i] = kFields[i];
+        return t;
+    }, "the fields, in order");
+    o.def_property_readonly_static("choices", [](py::handle) {
+        py::dict d;
+        d["recruitment"] = getRecruitmentNames();
+        d["activation_scaling"] = getActivationScalingNames();
+        d["lengthening"] = getLengtheningModelNames();
+        d["recovery"] = getRecoveryNames();
+        d["velocity_normalization"] = getVelocityNormalizationNames();
+        return d;
+    }, "each enumerated option's names (the C++ tables), the command line's choices");
+    o.def(py::init([](const py::kwargs& kw) {
+        py::object x = py::cast(O());
+        const std::vector<std::string> fields(std::begin(kFields), std::end(kFields));
+        for (const auto& item : kw) {
+            const std::string key = py::str(item.first);
+            if (std::find(fields.begin(), fields.end(), key) == fields.end()) {
+                std::string known;
+                for (const auto& f : fields) known += " " + f;
+                throw InvalidParameter("muscle options", key, std::string(py::str(py::repr(item.second))),
+                                       "is not an option (options:" + known + ")");
+            }
+            py::setattr(x, key.c_str(), item.second);
+        }
+        return x.cast<O>();
+    }), "MuscleOptions(**fields): the defaults, with the given fields set (each checked)");
+    o.def("as_dict", [](py::object self) {
+        py::dict d;
+        for (const char* f : kFields) d[f] = self.attr(f);
+        return d;
+    }, "{field: value}, in order");
+    o.def("__eq__", [](py::object a, py::object b) {
+        return py::isinstance<O>(b) && a.attr("as_dict")().equal(b.attr("as_dict")());
+    });
+    o.def("__repr__", [](py::object self) {
+        std::string s = "MuscleOptions(";
+        bool first = true;
+        for (const char* f : kFields) {
+            s += (first ? "" : ", ") + std::string(f) + "=" + std::string(py::str(py::repr(self.attr(f))));
+            first = false;
+        }
+        return s + ")";
+    });
+}
+
+}  // namespace
 
 void bindMuscle(py::module_& m) {
     bindResults(m);
+    bindMuscleOptions(m);
     // ---- fiber types and tissue -----------------------------------------------------------
     py::class_<FiberType>(m, "FiberType", "One Virtual Muscle fiber type (SI; times in s)")
         .def_readonly("name", &FiberType::name)
@@ -267,28 +360,13 @@ void bindMuscle(py::module_& m) {
 
     // ---- the muscle -------------------------------------------------------------------------
     py::class_<Tsianos2012Muscle>(m, "Tsianos2012Muscle")
-        .def(py::init([](const MuscleParameters& p, const std::string& recruitment,
-                         int unitsPerFiberType, const std::string& activationScaling,
-                         const std::string& lengthening, const std::string& recovery,
-                         const std::string& velocityNormalization, bool includeBasal,
-                         const FiberTypeDatabase& db, const Tsianos2012Energetics& energetics,
-                         double minFascicleLength, double maxLengthFactor) {
-                 Tsianos2012Muscle::Options o =
-                     makeMuscleOptions(recruitment, unitsPerFiberType, activationScaling, lengthening, recovery,
-                                       velocityNormalization, includeBasal);
-                 o.minFascicleLength = minFascicleLength;
-                 o.maxLengthFactor = maxLengthFactor;
-                 return Tsianos2012Muscle(p, o, db, energetics);
-             }),
-             py::arg("parameters"), py::arg("recruitment") = "lumped",
-             py::arg("units_per_fiber_type") = 100,
-             py::arg("activation_scaling") = "af_at_optimal_length",
-             py::arg("lengthening") = "from_coefficients", py::arg("recovery") = "instantaneous",
-             py::arg("velocity_normalization") = "from_coefficients",
-             py::arg("include_basal") = false,
+        .def(py::init([](const MuscleParameters& p, const Tsianos2012Muscle::Options& o, const FiberTypeDatabase& db,
+                         const Tsianos2012Energetics& energetics) { return Tsianos2012Muscle(p, o, db, energetics); }),
+             py::arg("parameters"), py::arg("options") = Tsianos2012Muscle::Options(),
              py::arg("fiber_types") = FiberTypeDatabase::getHumanVM401(),
-             py::arg("energetics") = Tsianos2012Energetics::getDefault(),
-             py::arg("min_fascicle_length") = 0.3, py::arg("max_length_factor") = 0.95)
+             py::arg("energetics") = Tsianos2012Energetics::getDefault())
+        .def_property_readonly("options", &Tsianos2012Muscle::getOptions, py::return_value_policy::copy,
+                               "the modelling options it was built with (MuscleOptions)")
         .def_property_readonly("name", &Tsianos2012Muscle::getName)
         .def_property_readonly("parameters", &Tsianos2012Muscle::getParameters, py::return_value_policy::copy)
         .def_property_readonly("fiber_types", &Tsianos2012Muscle::getFiberTypes, py::return_value_policy::copy)

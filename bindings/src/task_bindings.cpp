@@ -202,30 +202,25 @@ void bindResults(py::module_& m) {
     py::class_<BatchResult> br(m, "BatchResult",
                                "Summaries of many simulations; row i belongs to parameter set i. Failed sets have "
                                "status 1, NaN values and their error message in errors.");
-    auto perSet = [&br](const char* name, std::vector<double> BatchResult::*field, const char* doc) {
-        br.def_property_readonly(name, [field](const BatchResult& r) { return toArray(r.*field); }, doc);
-    };
-    auto perMuscle = [&br](const char* name, std::vector<double> BatchResult::*field, const char* doc) {
-        br.def_property_readonly(name, [field](const BatchResult& r) { return matrix(r.*field, r.numSets, r.numMuscles); }, doc);
-    };
     br.def_property_readonly("movement_error_deg2s_per_cycle", [](const BatchResult& r) {
         return matrix(r.movementError_deg2s, r.numSets, r.numCycles);
     }, "sets x cycles");
-    perSet("total_movement_error_deg2s", &BatchResult::totalMovementError_deg2s, "over the whole bout");
-    perSet("metabolic_rate_W", &BatchResult::metabolicRate_W, "mean over the averaging cycle, all muscles");
-    perSet("ergometer_mean_power_W", &BatchResult::ergometerMeanPower_W, "absorbed, averaging cycle");
-    perSet("activation_W", &BatchResult::activation_W, "");
-    perSet("cross_bridge_W", &BatchResult::crossBridge_W, "");
-    perSet("recovery_W", &BatchResult::recovery_W, "");
-    perSet("basal_W", &BatchResult::basal_W, "0 unless the task includes basal metabolism");
-    perSet("musculotendon_work_J", &BatchResult::musculotendonWork_J, "all muscles' work on the leg, averaging cycle");
-    perMuscle("muscle_metabolic_rate_W", &BatchResult::muscleMetabolicRate_W, "sets x muscles");
-    perMuscle("muscle_activation_W", &BatchResult::muscleActivation_W, "sets x muscles, per term as MuscleTaskResult");
-    perMuscle("muscle_cross_bridge_W", &BatchResult::muscleCrossBridge_W, "sets x muscles");
-    perMuscle("muscle_recovery_W", &BatchResult::muscleRecovery_W, "sets x muscles");
-    perSet("established_metabolic_rate_W", &BatchResult::establishedMetabolicRate_W,
-           "the task's established model (NaN if none)");
-    perMuscle("muscle_established_metabolic_rate_W", &BatchResult::muscleEstablishedMetabolicRate_W, "sets x muscles");
+    // The value columns, from the task's own tables (one source for the fill and these names).
+    for (const auto& c : KneeExtensionTask::getBatchSetColumns()) {
+        auto column = c.column;
+        br.def_property_readonly(c.name, [column](const BatchResult& r) { return toArray(r.*column); }, c.doc);
+    }
+    for (const auto& c : KneeExtensionTask::getBatchMuscleColumns()) {
+        auto column = c.column;
+        br.def_property_readonly(c.name, [column](const BatchResult& r) { return matrix(r.*column, r.numSets, r.numMuscles); },
+                                 c.doc);
+    }
+    br.def_property_readonly_static("value_columns", [](py::handle) {
+        std::vector<std::string> names;
+        for (const auto& c : KneeExtensionTask::getBatchSetColumns()) names.push_back(c.name);
+        for (const auto& c : KneeExtensionTask::getBatchMuscleColumns()) names.push_back(c.name);
+        return py::tuple(py::cast(names));
+    }, "the per-set and per-muscle value columns (arrays), in the task's table order");
     br.def_property_readonly("status", [](const BatchResult& r) {
         py::array_t<int> a(r.status.size());
         std::copy(r.status.begin(), r.status.end(), a.mutable_data());
@@ -306,22 +301,14 @@ void bindTask(py::module_& m) {
     bindPulseLayout(m);
 
     py::class_<KneeExtensionTask, std::shared_ptr<KneeExtensionTask>>(m, "KneeExtensionTask")
-        .def(py::init([](const KneeModel& model, const Tsianos2012Energetics& energetics, const std::string& recruitment,
-                         int units, const std::string& activationScaling, const std::string& lengthening,
-                         const std::string& recovery, const std::string& velocityNormalization, bool basal,
-                         const std::string& established) {
+        .def(py::init([](const KneeModel& model, const Tsianos2012Energetics& energetics,
+                         const Tsianos2012Muscle::Options& options, const std::string& established) {
                  std::optional<EstablishedMuscleEnergetics::Model> est;
                  if (!established.empty()) est = EstablishedMuscleEnergetics::parseModel(established);
-                 return std::make_shared<KneeExtensionTask>(
-                     model, makeMuscleOptions(recruitment, units, activationScaling, lengthening, recovery,
-                                              velocityNormalization, basal),
-                     energetics, est);
+                 return std::make_shared<KneeExtensionTask>(model, options, energetics, est);
              }),
              py::arg("model") = KneeModel::getDefault(), py::arg("energetics") = Tsianos2012Energetics::getDefault(),
-             py::arg("recruitment") = "lumped", py::arg("units_per_fiber_type") = 100,
-             py::arg("activation_scaling") = "af_at_optimal_length", py::arg("lengthening") = "from_coefficients",
-             py::arg("recovery") = "instantaneous", py::arg("velocity_normalization") = "from_coefficients",
-             py::arg("include_basal") = false, py::arg("established_energetics") = "")
+             py::arg("options") = Tsianos2012Muscle::Options(), py::arg("established_energetics") = "")
         .def_property_readonly("established_energetics", [](const KneeExtensionTask& t) -> std::string {
             const auto e = t.getEstablishedEnergetics();
             return e ? EstablishedMuscleEnergetics::getModelName(*e) : "";
@@ -338,6 +325,10 @@ void bindTask(py::module_& m) {
             return toArray(t.loadParameterSet(path));
         }, py::arg("path"))
         .def("typical_parameter_set", [](const KneeExtensionTask& t) { return toArray(t.getTypicalParameterSet()); })
+        .def("pulse_layout_of_size", [](const KneeExtensionTask& t, int n) { return t.getPulseLayoutOfSize(n); },
+             py::arg("num_parameters"),
+             "the layout of a set of num_parameters values (all muscles' or the quadriceps'); InvalidParameterError "
+             "naming both sizes otherwise")
         .def("pulse_layout", &KneeExtensionTask::getPulseLayout, py::arg("quadriceps_only") = false,
              "the parameter layout of all the model's muscles, or of the quadriceps alone")
         .def_property_readonly_static("quadriceps_codes", [](const py::object&) {

@@ -15,6 +15,7 @@ from ._core import (  # noqa: F401
     InvalidParameterError,
     LengthTrajectory,
     MuscleExperiment,
+    MuscleOptions,
     MuscleParameters,
     KneeExtensionSystem,
     KneeModel,
@@ -33,6 +34,6 @@ __all__ = [
     "BatchResult", "DataFileError", "Excitation", "KneeTask", "MuscleTaskResult", "TaskResult", "FIBER_TYPES", "FiberTypeDatabase", "IntegrationError",
     "IntegratorSettings", "InvalidParameterError", "KneeExtensionSystem", "KneeModel", "Leg", "LegKinematics",
     "LengthTrajectory", "Muscle",
-    "MuscleExperiment", "MuscleParameters", "MuscleTrajectory", "SimmSpline", "Tsianos2012Energetics",
+    "MuscleExperiment", "MuscleOptions", "MuscleParameters", "MuscleTrajectory", "SimmSpline", "Tsianos2012Energetics",
     "Tsianos2012Muscle", "Vo2simError", "__version__", "target_trajectory",
 ]

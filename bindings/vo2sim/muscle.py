@@ -23,9 +23,9 @@ from typing import Any, Dict, Optional, Union
 import numpy as np
 
 from . import _core
-from .checks import is_integer, require_integer, require_number
+from .checks import require_integer, require_number
 
-__all__ = ["Muscle", "MuscleTrajectory", "FIBER_TYPES"]
+__all__ = ["Muscle", "MuscleTrajectory", "FIBER_TYPES", "muscle_options"]
 
 FIBER_TYPES = ("slow", "fast")
 
@@ -109,6 +109,15 @@ class MuscleTrajectory:
         return _summarize_window(self, 0.0, float(self.time_s[-1]))
 
 
+def muscle_options(options: Optional["_core.MuscleOptions"] = None, **fields) -> "_core.MuscleOptions":
+    """A copy of ``options`` (default: MuscleOptions(), the C++ defaults) with ``fields`` set, each
+    checked by the core (an unknown field or a bad value is an InvalidParameterError naming it)."""
+    if options is not None and not isinstance(options, _core.MuscleOptions):
+        raise _core.InvalidParameterError(f"muscle: invalid options = {options!r}: expected a vo2sim.MuscleOptions")
+    merged = {**(options.as_dict() if options is not None else {}), **fields}
+    return _core.MuscleOptions(**merged)
+
+
 class Muscle:
     """An energetic musculotendon unit (Tsianos 2012 energetics on Virtual Muscle 4 force).
 
@@ -117,18 +126,13 @@ class Muscle:
     The maximal fascicle length (which places the passive parallel element) is given as
     ``Lmax`` (L0 units) or derived from ``path_length_max_m`` by Virtual Muscle's rule.
 
-    Model options (each a documented choice, see docs/muscle_model.md):
+    Model options (each a documented choice, see docs/muscle_model.md): ``options``, a
+    :class:`vo2sim.MuscleOptions` (default: its defaults, the C++ struct's), with any of its fields
+    given as keywords on top (``recruitment="natural_discrete"``, ``units_per_fiber_type``,
+    ``activation_scaling``, ``lengthening``, ``recovery``, ``velocity_normalization``,
+    ``include_basal``, ...; ``help(vo2sim.MuscleOptions)`` documents each, and
+    ``MuscleOptions.choices`` their names); and
 
-    - ``recruitment``: ``"lumped"`` (Tsianos 2012, fast, default) or ``"natural_discrete"``
-      (``units_per_fiber_type`` equal-PCSA motor units per type: the reference);
-    - ``activation_scaling``: ``"af_at_optimal_length"`` (default), ``"af_at_current_length"``,
-      ``"firing_rate"``;
-    - ``lengthening``: ``"from_coefficients"`` (default: the set's declared model),
-      ``"linear_clamped"`` or ``"linear_with_floor"``;
-    - ``recovery``: ``"instantaneous"`` (default) or ``"first_order_lag"``;
-    - ``velocity_normalization``: ``"from_coefficients"`` (default), ``"L0_per_s"``, ``"V05"``,
-      ``"Vmax"``;
-    - ``include_basal``: add the resting metabolic rate (default False: net cost);
     - ``energetics``: a built-in coefficient set name (``"tsianos2012_human"``, the default;
       ``"tsianos2012_human_barclay96"``, ``"tsianos2012_transcribed"``), a JSON file, or a ``Tsianos2012Energetics``;
       ``fiber_types``: a JSON file or a ``FiberTypeDatabase``.
@@ -141,13 +145,9 @@ class Muscle:
                  tendon_length_at_F0_over_slack: Optional[float] = None,
                  tendon_length_at_F0_m: Optional[float] = None,
                  mass_kg: Optional[float] = None,
-                 recruitment: str = "lumped", units_per_fiber_type: int = 100,
-                 activation_scaling: str = "af_at_optimal_length",
-                 lengthening: str = "from_coefficients", recovery: str = "instantaneous",
-                 velocity_normalization: str = "from_coefficients",
-                 include_basal: bool = False,
+                 options: Optional["_core.MuscleOptions"] = None,
                  energetics: EnergeticsSpec = None, fiber_types: FiberTypesSpec = None,
-                 _parameters: Optional["_core.MuscleParameters"] = None):
+                 _parameters: Optional["_core.MuscleParameters"] = None, **option_fields):
         p = _parameters if _parameters is not None else _core.MuscleParameters()
         p.name = name or p.name
         p.F0_N = float(F0_N)
@@ -162,16 +162,9 @@ class Muscle:
                 setattr(p, attr, float(value))
         if Lmax is not None:
             p.path_length_max_m = math.nan
-        if not is_integer(units_per_fiber_type):  # its range is the core's
-            raise _core.InvalidParameterError(f"muscle: invalid units_per_fiber_type = {units_per_fiber_type!r}: "
-                                              f"must be an integer")
-        self.options = dict(recruitment=recruitment, units_per_fiber_type=int(units_per_fiber_type),
-                            activation_scaling=activation_scaling, lengthening=lengthening,
-                            recovery=recovery, velocity_normalization=velocity_normalization,
-                            include_basal=bool(include_basal))
+        self.options = muscle_options(options, **option_fields)
         self._core = _core.Tsianos2012Muscle(
-            p, fiber_types=_load_fiber_types(fiber_types), energetics=load_energetics(energetics),
-            **self.options)
+            p, self.options, fiber_types=_load_fiber_types(fiber_types), energetics=load_energetics(energetics))
 
     @classmethod
     def from_table(cls, code: str = "VL", **kwargs) -> "Muscle":
@@ -186,7 +179,7 @@ class Muscle:
     def __repr__(self) -> str:
         c = self._core
         return (f"Muscle({c.name or 'unnamed'!r}: F0 {c.F0_N:g} N, L0 {100 * c.L0_m:g} cm, "
-                f"{100 * c.slow_fraction:g} % slow, {self.options['recruitment']}, "
+                f"{100 * c.slow_fraction:g} % slow, {self.options.recruitment}, "
                 f"energetics {c.energetics.name})")
 
     # -- derived parameters -------------------------------------------------------------------
@@ -217,7 +210,7 @@ class Muscle:
             "num_states": c.num_states,
             "fiber_types": c.fiber_types.name,
             "energetics": c.energetics.name,
-            "options": dict(self.options),
+            "options": self.options.as_dict(),
         }
 
     # -- experiments --------------------------------------------------------------------------

@@ -18,6 +18,7 @@ Example::
 """
 from __future__ import annotations
 
+import functools
 import os
 from typing import Callable, Mapping, Optional, Sequence, Tuple, Union
 
@@ -27,7 +28,7 @@ from . import _core
 from .checks import is_integer
 
 __all__ = ["KneeTask", "TaskResult", "MuscleTaskResult", "BatchResult", "KneeTaskSettings", "PulseParameterLayout",
-           "QUADRICEPS", "DEFAULT_SETTINGS", "SETTING_NAMES", "make_settings", "summary"]
+           "QUADRICEPS", "DEFAULT_SETTINGS", "SETTING_NAMES", "make_settings", "study_parameter_count", "summary"]
 
 #: The results and settings are the C++ types (vo2sim/KneeExtensionTask.h), each field bound once
 #: with its docstring (help(vo2sim.TaskResult)).
@@ -63,6 +64,13 @@ def make_settings(**settings) -> KneeTaskSettings:
         setattr(s, k, v)
     s.validate()
     return s
+
+
+@functools.lru_cache(maxsize=None)
+def study_parameter_count(quadriceps_only: bool = False) -> int:
+    """The free parameters of the study's search on the built-in leg, its pulse layout's size:
+    3 per muscle (39), or the quadriceps' alone (12)."""
+    return KneeTask().pulse_layout(quadriceps_only).num_parameters
 
 
 def summary(result: TaskResult, include_series: bool = True) -> dict:
@@ -119,7 +127,8 @@ def _real_array(parameters, where: str) -> np.ndarray:
 class KneeTask:
     """The knee-extension task on a knee model (default: the built-in Tsianos 2016 model).
 
-    Muscle options are those of :class:`vo2sim.Muscle` (recruitment, energetics set, ...).
+    Muscle options are those of :class:`vo2sim.Muscle`: ``options`` (a :class:`vo2sim.MuscleOptions`)
+    and its fields as keywords, and the energetics set.
     ``recruitment="natural_discrete"`` gives every muscle ``units_per_fiber_type`` motor units per
     fibre type, simulated by the same compiled CVODE path as the lumped model (its Newton systems
     solved in O(units); docs/knee_task.md): 10 per type cost about 5 times the lumped model's
@@ -132,19 +141,14 @@ class KneeTask:
 
     def __init__(self, model: Union[None, str, os.PathLike, "_core.KneeModel"] = None, *,
                  energetics: Union[None, str, "_core.Tsianos2012Energetics"] = None,
-                 recruitment: str = "lumped", units_per_fiber_type: int = 100,
-                 activation_scaling: str = "af_at_optimal_length", lengthening: str = "from_coefficients",
-                 recovery: str = "instantaneous", velocity_normalization: str = "from_coefficients",
-                 include_basal: bool = False, established_energetics: Optional[str] = None):
+                 options: Optional["_core.MuscleOptions"] = None, established_energetics: Optional[str] = None,
+                 **option_fields):
         from .leg import load_model
-        from .muscle import load_energetics
-        if not is_integer(units_per_fiber_type):  # its range is the core's
-            raise _core.InvalidParameterError(f"knee task: invalid units_per_fiber_type = {units_per_fiber_type!r}: "
-                                              f"must be an integer")
+        from .muscle import load_energetics, muscle_options
+        self.options = muscle_options(options, **option_fields)
         self.model = load_model(model)
-        self._core = _core.KneeExtensionTask(
-            self.model, load_energetics(energetics), recruitment, int(units_per_fiber_type), activation_scaling,
-            lengthening, recovery, velocity_normalization, include_basal, established_energetics or "")
+        self._core = _core.KneeExtensionTask(self.model, load_energetics(energetics), self.options,
+                                             established_energetics or "")
         self.established_energetics: Optional[str] = established_energetics or None
         self.muscle_codes: Tuple[str, ...] = tuple(self._core.muscle_codes)
         self.period_s: float = self._core.period_s
@@ -222,8 +226,9 @@ class KneeTask:
         s = make_settings(**settings)
         P = _real_array(parameters, "knee task batch")
         if P.ndim != 2:
-            raise _core.InvalidParameterError(
-                f"knee task batch: invalid parameters shape = {P.shape}: expected (sets, 39) or (sets, 12)")
+            sizes = [self.pulse_layout(q).num_parameters for q in (False, True)]
+            raise _core.InvalidParameterError(f"knee task batch: invalid parameters shape = {P.shape}: expected "
+                                              f"(sets, {sizes[0]}) or (sets, {sizes[1]})")
         if threads is not None and not (is_integer(threads) and threads >= 1):
             raise _core.InvalidParameterError(f"knee task batch: invalid threads = {threads!r}: must be an integer >= 1")
         return self._core.simulate_batch(P, s, threads=0 if threads is None else int(threads))
@@ -231,3 +236,11 @@ class KneeTask:
     def pulse_layout(self, quadriceps_only: bool = False) -> PulseParameterLayout:
         """Where each parameter lives and its range: all muscles (39), or the quadriceps (12)."""
         return self._core.pulse_layout(bool(quadriceps_only))
+
+    def full_parameters(self, parameters) -> np.ndarray:
+        """The model's full vector of a set of either layout (all muscles': as it is; the
+        quadriceps': the other muscles unexcited); InvalidParameterError for another size."""
+        p = _real_array(parameters, "knee task")
+        if p.ndim != 1:
+            raise _core.InvalidParameterError(f"knee task: invalid parameters shape = {p.shape}: expected one set")
+        return self._core.pulse_layout_of_size(len(p)).expand(p)

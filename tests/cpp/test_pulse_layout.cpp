@@ -98,3 +98,23 @@ TEST(PulseParameterLayout, BadValuesAndCountsAreNamed) {
     EXPECT_THROW(PulseParameterLayout({"A"}, {3}, 2, 1.0), InvalidParameter);
     EXPECT_THROW(PulseParameterLayout({"A"}, {0}, 2, 0.0), InvalidParameter);
 }
+
+TEST(PulseParameterLayout, ASetsSizeChoosesItsLayoutAndAnyOtherSizeNamesBoth) {
+    // The study's two layouts: 3 values for each of the model's 13 muscles, or for the four
+    // quadriceps alone (Tsianos & MacFadden 2016, Methods).
+    const int all = 3 * task().getNumMuscles(), quadriceps = 3 * int(KneeExtensionTask::getQuadricepsCodes().size());
+    ASSERT_EQ(all, 39);
+    ASSERT_EQ(quadriceps, 12);
+    EXPECT_EQ(task().getPulseLayoutOfSize(all).getMuscleCodes(), task().getMuscleCodes());
+    EXPECT_EQ(task().getPulseLayoutOfSize(quadriceps).getMuscleCodes(), KneeExtensionTask::getQuadricepsCodes());
+    try {
+        task().getPulseLayoutOfSize(38, "my caller", "number of values");
+        ADD_FAILURE() << "38 values were accepted";
+    } catch (const InvalidParameter& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("my caller"), std::string::npos) << what;
+        EXPECT_NE(what.find("number of values"), std::string::npos) << what;
+        EXPECT_NE(what.find("39"), std::string::npos) << what;
+        EXPECT_NE(what.find("12 (quadriceps VL VI VM RF only)"), std::string::npos) << what;
+    }
+}

@@ -120,7 +120,7 @@ def test_fascicle_ranges_are_in_optimal_lengths_and_optimal_lengths_per_second(t
 def test_the_report_section_is_there_only_with_the_three_loads(task):
     assert _decomposition_section(_doc(task.typical_parameters(), loads_W=(23.5, 47.0)), task) == ""
     broken = _decomposition_section(_doc([0.5] * 7, loads_W=dc.DECOMPOSITION_LOADS_W), task)
-    assert "The decomposition failed" in broken and "parameters shape" in broken
+    assert "The decomposition failed" in broken and "number of excitation parameters = 7: must be 39" in broken
 
 
 @pytest.mark.slow

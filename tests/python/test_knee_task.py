@@ -125,8 +125,17 @@ def test_batch_is_independent_of_the_thread_count(task):
     np.testing.assert_array_equal(one.metabolic_rate_W, two.metabolic_rate_W)
     np.testing.assert_array_equal(one.muscle_metabolic_rate_W, two.muscle_metabolic_rate_W)
     assert len(set(one.metabolic_rate_W)) == 3
-    # Every summary of a batch row is the single simulation's, bit for bit, per muscle and term.
+    # Every summary of a batch row is the single simulation's, bit for bit, per muscle and term:
+    # each value column the task's table lists, against the single result's field of that name.
     r = task.simulate(P[1], num_cycles=1, output_interval_s=0)
+    columns = vo2sim.BatchResult.value_columns
+    assert len(columns) == 14
+    for name in columns:
+        if name.startswith("muscle_"):
+            single = [getattr(r.per_muscle[code], name[len("muscle_"):]) for code in task.muscle_codes]
+            np.testing.assert_array_equal(getattr(one, name)[1], single, err_msg=name)
+        else:
+            np.testing.assert_array_equal(getattr(one, name)[1], getattr(r, name), err_msg=name)
     for j, code in enumerate(task.muscle_codes):
         m = r.per_muscle[code]
         assert (one.muscle_activation_W[1, j], one.muscle_cross_bridge_W[1, j], one.muscle_recovery_W[1, j]) == \
@@ -273,6 +282,8 @@ def test_a_failed_simulation_raises_with_time_and_state_and_a_batch_reports_it(t
     assert "valid" in str(e)  # says why: a fascicle left its valid range
     b = task.simulate_batch(np.vstack([task.typical_parameters(), full]), load_W=0.0)
     assert list(b.status) == [0, 1] and np.isnan(b.metabolic_rate_W[1]) and "valid" in b.errors[1]
+    for name in vo2sim.BatchResult.value_columns:  # a failed row holds no number
+        assert np.isnan(getattr(b, name)[1]).all(), name
     assert np.isfinite(b.metabolic_rate_W[0])
 
 
@@ -313,3 +324,22 @@ def test_natural_discrete_recruitment_runs_in_the_compiled_cvode_path(discrete_t
 def test_a_bad_pool_size_is_named(units, match):
     with pytest.raises(_core.InvalidParameterError, match=match):
         vo2sim.KneeTask(recruitment="natural_discrete", units_per_fiber_type=units)
+
+
+def test_a_sets_size_gives_its_layout_and_the_study_counts_come_from_the_built_in_leg():
+    """full_parameters expands a quadriceps-only set to the model's vector and passes a full one
+    through; any other size is refused naming both sizes. The study's counts are its pulse layout's:
+    3 values per muscle of the built-in model file (13 muscles), or per quadriceps muscle (4)."""
+    from vo2sim.task import study_parameter_count
+    task = vo2sim.KneeTask()
+    muscles = json.loads((ROOT / "models/knee/tsianos2016_knee.json").read_text())["muscles"]
+    assert study_parameter_count() == 3 * len(muscles) == 39
+    assert study_parameter_count(True) == 3 * len(QUADRICEPS) == 12
+    quad = np.tile([0.5, 0.1, 0.3], 4)
+    full = task.full_parameters(quad)
+    for j, code in enumerate(task.muscle_codes):
+        want = [0.5, 0.1, 0.3] if code in QUADRICEPS else [0, 0, 0]
+        assert list(full[3 * j:3 * j + 3]) == want, code
+    assert np.array_equal(task.full_parameters(full), full)
+    with pytest.raises(vo2sim.InvalidParameterError, match=r"= 38: must be 39 .* or 12 \(quadriceps VL VI VM RF only\)"):
+        task.full_parameters(np.zeros(38))

@@ -174,24 +174,13 @@ class LoadDecomposition:
         return self.metabolic_rate_W * self.period_s
 
 
-def full_parameters(task, parameters) -> np.ndarray:
-    p = np.asarray(parameters, dtype=float)
-    n = len(task.muscle_codes)
-    if p.shape == (3 * n,):
-        return p
-    if p.shape == (3 * len(QUADRICEPS),):
-        return task.pulse_layout(quadriceps_only=True).expand(p)
-    raise _core.InvalidParameterError(f"decomposition: invalid parameters shape = {p.shape}: expected "
-                                      f"({3 * n},) or ({3 * len(QUADRICEPS)},)")
-
-
 def decompose(task, parameters, load_W: float, *, num_cycles: int = 4, averaging_cycle: int = -1,
               tolerance: float = DECOMPOSITION_TOLERANCE,
               output_interval_s: float = OUTPUT_INTERVAL_S) -> LoadDecomposition:
     """Simulate a parameter set (39 values, or the quadriceps' 12) at ``load_W`` and decompose its
     averaging cycle (see the module docstring). ``tolerance`` is CVODE's relative and absolute
     tolerance for the simulation and the replays."""
-    p = full_parameters(task, parameters)
+    p = task.full_parameters(parameters)
     r = task.simulate(p, load_W=load_W, num_cycles=num_cycles, averaging_cycle=averaging_cycle,
                       output_interval_s=output_interval_s, relative_tolerance=tolerance, absolute_tolerance=tolerance)
     return decompose_result(task, r, p, tolerance=tolerance)
@@ -227,7 +216,7 @@ def decompose_result(task, result, parameters, *, tolerance: float = DECOMPOSITI
     """Decompose a finished :class:`vo2sim.TaskResult` of the pulse ``parameters`` (its time
     series at a uniform ``output_interval_s`` > 0, 1e-3 s recommended). ``tolerance``: the
     replays' CVODE tolerance."""
-    p = full_parameters(task, parameters)
+    p = task.full_parameters(parameters)
     t = np.asarray(result.time_s)
     if t.size < 3 or np.ptp(np.diff(t)) > 1e-9:
         raise _core.InvalidParameterError("decomposition: the result needs uniform time series "

@@ -43,10 +43,11 @@ def _add_muscle_options(p: argparse.ArgumentParser) -> None:
                    help="tendon length at F0 / slack length (default: Virtual Muscle's "
                         f"{vl.tendon_length_at_F0_over_slack:g})")
     m = p.add_argument_group("model options (docs/muscle_model.md, \"Documented choices\")")
-    m.add_argument("--recruitment", default="lumped", choices=["lumped", "natural_discrete"],
+    o, choices = _core.MuscleOptions(), _core.MuscleOptions.choices  # the C++ defaults and name tables
+    m.add_argument("--recruitment", default=o.recruitment, choices=choices["recruitment"],
                    help="lumped: one unit per fiber type (Tsianos 2012, 9 states, fast); natural_discrete: "
                         "--units-per-type equal-PCSA motor units per type, recruited in order (the reference)")
-    m.add_argument("--units-per-type", type=int, default=100,
+    m.add_argument("--units-per-type", type=int, default=o.units_per_fiber_type,
                    help="motor units per fiber type with --recruitment natural_discrete")
     m.add_argument("--energetics", default="tsianos2012_human",
                    help="Tsianos 2012 coefficient set: built-in "
@@ -54,22 +55,20 @@ def _add_muscle_options(p: argparse.ArgumentParser) -> None:
                         + " (docs/human_energetics.md), or a JSON file")
     m.add_argument("--fiber-types", default=None, metavar="FILE.json",
                    help="fiber-type database JSON file (default: the built-in human VM 4.0.1 database)")
-    m.add_argument("--activation-scaling", default="af_at_optimal_length",
-                   choices=["af_at_optimal_length", "af_at_current_length", "firing_rate"],
+    m.add_argument("--activation-scaling", default=o.activation_scaling, choices=choices["activation_scaling"],
                    help="what scales the activation (ion-pumping) energy: af_at_optimal_length: Af at the "
                         "current firing but at L0 (pumping follows activation, not overlap); af_at_current_length: "
                         "Af at the fascicle's length; firing_rate: f_eff/fmax")
-    m.add_argument("--lengthening", default="from_coefficients",
-                   choices=["from_coefficients", "linear_clamped", "linear_with_floor"],
+    m.add_argument("--lengthening", default=o.lengthening, choices=choices["lengthening"],
                    help="cross-bridge rate while lengthening: from_coefficients: the set's declared model; "
                         "linear_clamped: the shortening curve continued linearly, clamped at 0; linear_with_floor: "
                         "continued, held at a floor of 1/3 of the isometric rate")
-    m.add_argument("--recovery", default="instantaneous", choices=["instantaneous", "first_order_lag"],
+    m.add_argument("--recovery", default=o.recovery, choices=choices["recovery"],
                    help="recovery energy: instantaneous: r x the initial energy at every instant (steady-state "
                         "averages); first_order_lag: lags it by the set's time constant (30 s in the built-in sets; for heat "
                         "time courses)")
-    m.add_argument("--velocity-normalization", default="from_coefficients",
-                   choices=["from_coefficients", "L0_per_s", "V05", "Vmax"],
+    m.add_argument("--velocity-normalization", default=o.velocity_normalization,
+                   choices=choices["velocity_normalization"],
                    help="velocity unit of the energy-rate curve: from_coefficients: the set's declared unit (the "
                         "human sets fix theirs); L0_per_s: L0/s; V05, Vmax: the fiber type's |V0.5|, |Vmax|")
     m.add_argument("--basal", action="store_true",

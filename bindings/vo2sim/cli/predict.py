@@ -186,11 +186,12 @@ def preset_population(s) -> str:
     first restart: CMA-ES's in the quadriceps' 12 parameters, growing per restart)."""
     from ..optimize.cmaes import default_population as cmaes_population
     from ..optimize.ga import default_population as ga_population
+    from ..task import study_parameter_count
     if s.strategy == "converged":
-        return f"{s.population_size or cmaes_population(12)} growing per restart"
+        return f"{s.population_size or cmaes_population(study_parameter_count(True))} growing per restart"
     if s.population_size is not None:
         return str(s.population_size)
-    return str((ga_population if s.optimizer == "ga" else cmaes_population)(12 if s.quadriceps_only else 39))
+    return str((ga_population if s.optimizer == "ga" else cmaes_population)(study_parameter_count(s.quadriceps_only)))
 
 
 def _tolerance_text(v) -> str:
@@ -206,10 +207,12 @@ def add_parsers(sub) -> None:
     from ..evaluate import DEFAULT_WORKER_TIMEOUT_S
     from ..optimize.cmaes import default_population as cmaes_population
     from ..optimize.ga import default_population as ga_population
+    from ..task import study_parameter_count
     from ..predict import DEFAULT_PRESET, MAX_SEED, PRESETS, STARTS, STRATEGIES
     from ..predict.documents import WINNER_TOLERANCE
     from ..study import ERROR_LIMIT_DEG2S, RESTING_OFFSETS
     P = PRESETS
+    num_parameters = study_parameter_count()
 
     def d(field, show=_show):
         return preset_default(P, field, show)
@@ -236,7 +239,8 @@ def add_parsers(sub) -> None:
                    help="Ew of the weighted cost (deg^2 s per W; " + d("energy_weight") + ")")
     p.add_argument("--population-size", type=int, default=None,
                    help="individuals per generation (" + d(preset_population) + "; a preset that sets none leaves it "
-                        f"to the optimizer: GA {ga_population(39)}, CMA-ES {cmaes_population(39)} in 39 parameters)")
+                        f"to the optimizer: GA {ga_population(num_parameters)}, CMA-ES {cmaes_population(num_parameters)} in "
+                        f"{num_parameters} parameters)")
     p.add_argument("--max-generations", type=int, default=None,
                    help="generations per trial, at most (" + d("max_generations") + ")")
     p.add_argument("--seed", type=int, default=None,

@@ -13,7 +13,7 @@ from ..optimize.cmaes import default_population as cmaes_default_population
 from ..optimize.common import MAX_RUN_EVALUATIONS, check_max_generations, check_population_size
 from ..optimize.ga import default_population as ga_default_population
 from ..study import ERROR_LIMIT_DEG2S, RESTING_OFFSETS, STUDY_LOADS_W
-from ..task import DEFAULT_SETTINGS, make_settings
+from ..task import DEFAULT_SETTINGS, make_settings, study_parameter_count
 
 __all__ = ["PredictSettings", "PRESETS", "STARTS", "STRATEGIES", "trial_seed", "restart_population"]
 
@@ -160,13 +160,13 @@ class PredictSettings:
         population = self.population_size
         if population is None:  # the optimizer's default for the study's 39 (or 12) parameters
             default = ga_default_population if self.optimizer == "ga" else cmaes_default_population
-            population = default(12 if self.quadriceps_only else 39)
+            population = default(study_parameter_count(self.quadriceps_only))
         check_population_size("predict", population, self.max_generations)
         per_load = self.trials * population
         if self.strategy == "converged" and self.optimizer == "cmaes":
             # The restarts' growing populations, and the refinement's (CMA-ES's default in 39).
             per_load = sum(restart_population(self, r) for r in range(self.trials))
-            per_load += cmaes_default_population(39)
+            per_load += cmaes_default_population(study_parameter_count())
             check_population_size("predict", restart_population(self, self.trials - 1), self.max_generations)
         total = len(self.loads_W) * per_load * self.max_generations
         if total > MAX_RUN_EVALUATIONS:

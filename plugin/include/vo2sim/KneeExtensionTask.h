@@ -227,6 +227,20 @@ public:
         std::vector<int> status;                   ///< 0 = ok; 1 = failed (values NaN)
         std::vector<std::string> errors;           ///< per set, empty when ok
     };
+    /// A column of BatchResult with one value per set (numSets) or per set and muscle
+    /// (numSets x numMuscles), copied from a Result's (or a MuscleResult's) field: `name` is its
+    /// name in the bindings, `doc` its meaning. getBatchSetColumns() and getBatchMuscleColumns()
+    /// list every such column once; simulateBatch fills them from these tables (NaN for a failed
+    /// set) and the bindings expose them from the same tables.
+    template <class From>
+    struct BatchColumn {
+        const char* name;
+        std::vector<double> BatchResult::*column;
+        double From::*value;
+        const char* doc;
+    };
+    static const std::vector<BatchColumn<Result>>& getBatchSetColumns();
+    static const std::vector<BatchColumn<MuscleResult>>& getBatchMuscleColumns();
 
     /// `established`: an established energetics model (Umberger 2010, Bhargava 2004, Uchida
     /// 2016) integrated beside Tsianos 2012 from the same muscle states, reported as
@@ -251,11 +265,17 @@ public:
     /// The parameter layout of all the model's muscles (3 x getNumMuscles() values), or with
     /// `quadricepsOnly` of the quadriceps alone (12, in getQuadricepsCodes() order).
     PulseParameterLayout getPulseLayout(bool quadricepsOnly = false) const;
+    /// The layout of a set of `numParameters` values: all the model's muscles' or the
+    /// quadriceps' (the full one where both have the size); throws InvalidParameter (from
+    /// `where`, naming `what`) for any other count.
+    PulseParameterLayout getPulseLayoutOfSize(int numParameters, const std::string& where = "knee task",
+                                              const std::string& what = "number of excitation parameters") const;
     double getPeriod() const;  ///< T (s)
     const Tsianos2012Muscle& getMuscle(int i) const;
 
-    /// The excitations of a parameter set of either layout (getPulseLayout: 3 x muscles or 12
-    /// quadriceps values); throws InvalidParameter naming the muscle and parameter of a bad value.
+    /// The excitations of a parameter set of either layout (getPulseLayoutOfSize: 3 x muscles or
+    /// the quadriceps' 3 x 4 values); throws InvalidParameter naming the muscle and parameter of a
+    /// bad value.
     std::vector<Excitation> makeExcitations(const std::vector<double>& parameters) const;
 
     /// @name Parameter-set files (format "vo2sim.excitation_set", docs/cli.md)

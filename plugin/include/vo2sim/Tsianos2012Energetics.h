@@ -160,5 +160,15 @@ parseVelocityNormalization(const std::string& name, const std::string& parameter
 Tsianos2012Energetics::ActivationScaling parseActivationScaling(const std::string& name);
 Tsianos2012Energetics::LengtheningModel parseLengtheningModel(const std::string& name);
 Tsianos2012Energetics::Recovery parseRecovery(const std::string& name);
+/// The names each parser above accepts, in the enum's order (the command line's and the
+/// bindings' choices), and the name of a value.
+std::vector<std::string> getVelocityNormalizationNames();
+std::vector<std::string> getActivationScalingNames();
+std::vector<std::string> getLengtheningModelNames();
+std::vector<std::string> getRecoveryNames();
+std::string getOptionName(Tsianos2012Energetics::VelocityNormalization value);
+std::string getOptionName(Tsianos2012Energetics::ActivationScaling value);
+std::string getOptionName(Tsianos2012Energetics::LengtheningModel value);
+std::string getOptionName(Tsianos2012Energetics::Recovery value);
 
 }  // namespace vo2sim

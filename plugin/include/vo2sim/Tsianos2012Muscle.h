@@ -270,5 +270,8 @@ private:
 
 /// Parse "lumped" / "natural_discrete"; throws InvalidParameter otherwise.
 Tsianos2012Muscle::Recruitment parseRecruitment(const std::string& name);
+/// The names parseRecruitment accepts, in the enum's order, and the name of a value.
+std::vector<std::string> getRecruitmentNames();
+std::string getOptionName(Tsianos2012Muscle::Recruitment value);
 
 }  // namespace vo2sim

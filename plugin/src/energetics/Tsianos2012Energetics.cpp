@@ -1,5 +1,6 @@
 #include "vo2sim/Tsianos2012Energetics.h"
 
+#include "core/OptionNames.h"
 #include "io/EmbeddedData.h"
 #include "io/JsonDocument.h"
 #include "vo2sim/DataFileError.h"
@@ -13,42 +14,45 @@ namespace {
 const char* kTypeNames[2] = {"slow", "fast"};
 }
 
+namespace {
+using VN = Tsianos2012Energetics::VelocityNormalization;
+using AS = Tsianos2012Energetics::ActivationScaling;
+using LM = Tsianos2012Energetics::LengtheningModel;
+using RC = Tsianos2012Energetics::Recovery;
+const detail::OptionName<VN> kVelocityNormalizations[] = {
+    {VN::FromCoefficientSet, "from_coefficients"}, {VN::L0PerSecond, "L0_per_s"}, {VN::V05, "V05"}, {VN::Vmax, "Vmax"}};
+const detail::OptionName<AS> kActivationScalings[] = {{AS::AfAtOptimalLength, "af_at_optimal_length"},
+                                                      {AS::AfAtCurrentLength, "af_at_current_length"},
+                                                      {AS::FiringRate, "firing_rate"}};
+const detail::OptionName<LM> kLengtheningModels[] = {{LM::FromCoefficientSet, "from_coefficients"},
+                                                     {LM::LinearClamped, "linear_clamped"},
+                                                     {LM::LinearWithFloor, "linear_with_floor"}};
+const detail::OptionName<RC> kRecoveries[] = {{RC::Instantaneous, "instantaneous"}, {RC::FirstOrderLag, "first_order_lag"}};
+}  // namespace
+
 Tsianos2012Energetics::VelocityNormalization
 parseVelocityNormalization(const std::string& name, const std::string& parameter) {
-    using VN = Tsianos2012Energetics::VelocityNormalization;
-    if (name == "from_coefficients") return VN::FromCoefficientSet;
-    if (name == "L0_per_s") return VN::L0PerSecond;
-    if (name == "V05") return VN::V05;
-    if (name == "Vmax") return VN::Vmax;
-    throw InvalidParameter("energetics", parameter, name,
-                           "expected one of from_coefficients, L0_per_s, V05, Vmax");
+    return detail::parseOptionName(kVelocityNormalizations, name, "energetics", parameter);
 }
-
 Tsianos2012Energetics::ActivationScaling parseActivationScaling(const std::string& name) {
-    using AS = Tsianos2012Energetics::ActivationScaling;
-    if (name == "af_at_optimal_length") return AS::AfAtOptimalLength;
-    if (name == "af_at_current_length") return AS::AfAtCurrentLength;
-    if (name == "firing_rate") return AS::FiringRate;
-    throw InvalidParameter("energetics", "activation_scaling", name,
-                           "expected one of af_at_optimal_length, af_at_current_length, firing_rate");
+    return detail::parseOptionName(kActivationScalings, name, "energetics", "activation_scaling");
 }
-
 Tsianos2012Energetics::LengtheningModel parseLengtheningModel(const std::string& name) {
-    using LM = Tsianos2012Energetics::LengtheningModel;
-    if (name == "from_coefficients") return LM::FromCoefficientSet;
-    if (name == "linear_clamped") return LM::LinearClamped;
-    if (name == "linear_with_floor") return LM::LinearWithFloor;
-    throw InvalidParameter("energetics", "lengthening", name,
-                           "expected one of from_coefficients, linear_clamped, linear_with_floor");
+    return detail::parseOptionName(kLengtheningModels, name, "energetics", "lengthening");
 }
-
 Tsianos2012Energetics::Recovery parseRecovery(const std::string& name) {
-    using R = Tsianos2012Energetics::Recovery;
-    if (name == "instantaneous") return R::Instantaneous;
-    if (name == "first_order_lag") return R::FirstOrderLag;
-    throw InvalidParameter("energetics", "recovery", name,
-                           "expected one of instantaneous, first_order_lag");
+    return detail::parseOptionName(kRecoveries, name, "energetics", "recovery");
 }
+std::vector<std::string> getVelocityNormalizationNames() { return detail::listOptionNames(kVelocityNormalizations); }
+std::vector<std::string> getActivationScalingNames() { return detail::listOptionNames(kActivationScalings); }
+std::vector<std::string> getLengtheningModelNames() { return detail::listOptionNames(kLengtheningModels); }
+std::vector<std::string> getRecoveryNames() { return detail::listOptionNames(kRecoveries); }
+std::string getOptionName(Tsianos2012Energetics::VelocityNormalization v) {
+    return detail::getOptionName(kVelocityNormalizations, v);
+}
+std::string getOptionName(Tsianos2012Energetics::ActivationScaling v) { return detail::getOptionName(kActivationScalings, v); }
+std::string getOptionName(Tsianos2012Energetics::LengtheningModel v) { return detail::getOptionName(kLengtheningModels, v); }
+std::string getOptionName(Tsianos2012Energetics::Recovery v) { return detail::getOptionName(kRecoveries, v); }
 
 Tsianos2012Energetics Tsianos2012Energetics::parse(const std::string& jsonText,
                                                    const std::string& origin) {

@@ -1,5 +1,6 @@
 #include "vo2sim/Tsianos2012Muscle.h"
 
+#include "core/OptionNames.h"
 #include "vo2sim/InvalidParameter.h"
 
 #include <algorithm>
@@ -13,12 +14,16 @@ const char* kTypeNames[2] = {"slow", "fast"};
 double clip01(double x) { return x < 0 ? 0 : (x > 1 ? 1 : x); }
 }  // namespace
 
+namespace {
+const detail::OptionName<Tsianos2012Muscle::Recruitment> kRecruitments[] = {
+    {Tsianos2012Muscle::Recruitment::Lumped, "lumped"}, {Tsianos2012Muscle::Recruitment::NaturalDiscrete, "natural_discrete"}};
+}  // namespace
+
 Tsianos2012Muscle::Recruitment parseRecruitment(const std::string& name) {
-    if (name == "lumped") return Tsianos2012Muscle::Recruitment::Lumped;
-    if (name == "natural_discrete") return Tsianos2012Muscle::Recruitment::NaturalDiscrete;
-    throw InvalidParameter("Tsianos2012Muscle", "recruitment", name,
-                           "expected one of lumped, natural_discrete");
+    return detail::parseOptionName(kRecruitments, name, "Tsianos2012Muscle", "recruitment");
 }
+std::vector<std::string> getRecruitmentNames() { return detail::listOptionNames(kRecruitments); }
+std::string getOptionName(Tsianos2012Muscle::Recruitment value) { return detail::getOptionName(kRecruitments, value); }
 
 Tsianos2012Muscle::Tsianos2012Muscle(const MuscleParameters& parameters)
     : Tsianos2012Muscle(parameters, Options()) {}

@@ -19,17 +19,6 @@ namespace vo2sim {
 
 using namespace SimTK;
 
-namespace {
-
-// The parameter counts a set may have: 3 per muscle, or 12 with only the quadriceps free. One
-// rule for a single set (makeExcitations) and a batch's columns (simulateBatch).
-std::string parameterCountRequirement(int numMuscles) {
-    return "must be " + std::to_string(3 * numMuscles) +
-           " (amplitude, phase_s, duration_s per muscle) or 12 (quadriceps VL VI VM RF only)";
-}
-
-}  // namespace
-
 struct KneeExtensionTask::Pool {
     KneeModel model;
     Tsianos2012Muscle::Options options;
@@ -92,6 +81,20 @@ PulseParameterLayout KneeExtensionTask::getPulseLayout(bool quadricepsOnly) cons
     for (int j = 0; j < getNumMuscles(); ++j) all[std::size_t(j)] = j;
     return PulseParameterLayout(getMuscleCodes(), all, getNumMuscles(), getPeriod());
 }
+// One rule for a single set (makeExcitations), a set file (parseExcitationSet) and a batch's
+// columns (simulateBatch).
+PulseParameterLayout KneeExtensionTask::getPulseLayoutOfSize(int numParameters, const std::string& where,
+                                                             const std::string& what) const {
+    const PulseParameterLayout all = getPulseLayout(false), quadriceps = getPulseLayout(true);
+    if (numParameters == all.getNumParameters()) return all;
+    if (numParameters == quadriceps.getNumParameters()) return quadriceps;
+    std::string codes;
+    for (const std::string& c : quadriceps.getMuscleCodes()) codes += (codes.empty() ? "" : " ") + c;
+    throw InvalidParameter(where, what, double(numParameters),
+                           "must be " + std::to_string(all.getNumParameters()) +
+                               " (amplitude, phase_s, duration_s per muscle) or " +
+                               std::to_string(quadriceps.getNumParameters()) + " (quadriceps " + codes + " only)");
+}
 double KneeExtensionTask::getPeriod() const { return m_pool->model.getTask().period_s; }
 const Tsianos2012Muscle& KneeExtensionTask::getMuscle(int i) const {
     const auto& m = m_pool->reference->getMuscles();
@@ -102,17 +105,15 @@ const Tsianos2012Muscle& KneeExtensionTask::getMuscle(int i) const {
 
 std::vector<Excitation> KneeExtensionTask::makeExcitations(const std::vector<double>& p) const {
     const int nm = getNumMuscles();
-    if (int(p.size()) != 3 * nm && p.size() != 12)
-        throw InvalidParameter("knee task", "number of excitation parameters", double(p.size()),
-                               parameterCountRequirement(nm));
-    const PulseParameterLayout layout = getPulseLayout(int(p.size()) != 3 * nm);
+    const PulseParameterLayout layout = getPulseLayoutOfSize(int(p.size()));
     layout.checkParameters(p, "knee task");
     const double T = getPeriod();
     std::vector<Excitation> e(nm, Excitation::constant(0.0));
+    constexpr int k = PulseParameterLayout::ParametersPerMuscle;
     for (int f = 0; f < layout.getNumMuscles(); ++f)
-        e[layout.getMuscleIndices()[f]] = Excitation::pulse(p[3 * f + PulseParameterLayout::Amplitude],
-                                                            p[3 * f + PulseParameterLayout::Phase],
-                                                            p[3 * f + PulseParameterLayout::Duration], T);
+        e[layout.getMuscleIndices()[f]] = Excitation::pulse(p[k * f + PulseParameterLayout::Amplitude],
+                                                            p[k * f + PulseParameterLayout::Phase],
+                                                            p[k * f + PulseParameterLayout::Duration], T);
     return e;
 }
 
@@ -122,21 +123,19 @@ std::vector<double> KneeExtensionTask::parseParameterSet(const std::string& text
     if (root.has("parameters") == root.has("pulses"))
         root.fail("expected exactly one of the keys 'parameters' and 'pulses'");
     const std::vector<std::string> codes = getMuscleCodes();
-    const int nm = getNumMuscles();
     std::vector<double> p;
     if (root.has("parameters")) {
         const detail::JsonView v = root.get("parameters");
         p = v.asNumberArray();
-        if (int(p.size()) == 12) {
-            p = getPulseLayout(true).expand(p);
-        } else if (int(p.size()) != 3 * nm) {
-            v.fail(std::to_string(p.size()) + " values; expected " + std::to_string(3 * nm) +
-                   " (amplitude, phase_s, duration_s per muscle) or 12 (quadriceps only)");
+        try {
+            p = getPulseLayoutOfSize(int(p.size())).expand(p);
+        } catch (const InvalidParameter& e) {
+            v.fail(std::to_string(p.size()) + " values; expected " + e.getRequirement().substr(std::string("must be ").size()));
         }
     } else {
         const detail::JsonView pulses = root.get("pulses");
         if (!pulses.isObject()) pulses.fail("expected an object {muscle code: pulse}");
-        p.assign(3 * nm, 0.0);
+        p.assign(std::size_t(getPulseLayout().getNumParameters()), 0.0);
         for (const std::string& code : pulses.getKeys()) {
             const detail::JsonView pulse = pulses.get(code);
             const int j = m_pool->model.findMuscle(code);
@@ -145,13 +144,14 @@ std::vector<double> KneeExtensionTask::parseParameterSet(const std::string& text
                 for (const auto& c : codes) known += " " + c;
                 pulse.fail("unknown muscle '" + code + "' (known:" + known + ")");
             }
+            constexpr int k = PulseParameterLayout::ParametersPerMuscle;
             if (pulse.isArray()) {
                 const std::vector<double> v = pulse.asNumberArray();
-                if (v.size() != 3) pulse.fail("expected [amplitude, phase_s, duration_s]");
-                for (int i = 0; i < 3; ++i) p[3 * j + i] = v[i];
+                if (v.size() != std::size_t(k)) pulse.fail("expected [amplitude, phase_s, duration_s]");
+                for (int i = 0; i < k; ++i) p[std::size_t(k * j + i)] = v[std::size_t(i)];
             } else {
-                const char* keys[3] = {"amplitude", "phase_s", "duration_s"};
-                for (int i = 0; i < 3; ++i) p[3 * j + i] = pulse.get(keys[i]).asNumber();
+                const char* keys[k] = {"amplitude", "phase_s", "duration_s"};
+                for (int i = 0; i < k; ++i) p[std::size_t(k * j + i)] = pulse.get(keys[i]).asNumber();
             }
         }
     }
@@ -283,6 +283,40 @@ KneeExtensionTask::Result KneeExtensionTask::simulate(const std::vector<Excitati
     return sim->run(excitations, settings);
 }
 
+const std::vector<KneeExtensionTask::BatchColumn<KneeExtensionTask::Result>>& KneeExtensionTask::getBatchSetColumns() {
+    using B = BatchResult;
+    using R = Result;
+    static const std::vector<BatchColumn<R>> columns = {
+        {"total_movement_error_deg2s", &B::totalMovementError_deg2s, &R::totalMovementError_deg2s, "over the whole bout"},
+        {"metabolic_rate_W", &B::metabolicRate_W, &R::metabolicRate_W, "mean over the averaging cycle, all muscles"},
+        {"ergometer_mean_power_W", &B::ergometerMeanPower_W, &R::ergometerMeanPower_W, "absorbed, averaging cycle"},
+        {"activation_W", &B::activation_W, &R::activation_W, "activation term, averaging cycle, all muscles"},
+        {"cross_bridge_W", &B::crossBridge_W, &R::crossBridge_W, "cross-bridge term, averaging cycle, all muscles"},
+        {"recovery_W", &B::recovery_W, &R::recovery_W, "recovery term, averaging cycle, all muscles"},
+        {"basal_W", &B::basal_W, &R::basal_W, "0 unless the task includes basal metabolism"},
+        {"musculotendon_work_J", &B::musculotendonWork_J, &R::musculotendonWork_J,
+         "all muscles' work on the leg, averaging cycle"},
+        {"established_metabolic_rate_W", &B::establishedMetabolicRate_W, &R::establishedMetabolicRate_W,
+         "the task's established model (NaN if none)"},
+    };
+    return columns;
+}
+
+const std::vector<KneeExtensionTask::BatchColumn<KneeExtensionTask::MuscleResult>>&
+KneeExtensionTask::getBatchMuscleColumns() {
+    using B = BatchResult;
+    using M = MuscleResult;
+    static const std::vector<BatchColumn<M>> columns = {
+        {"muscle_metabolic_rate_W", &B::muscleMetabolicRate_W, &M::metabolicRate_W, "sets x muscles"},
+        {"muscle_activation_W", &B::muscleActivation_W, &M::activation_W, "sets x muscles, per term as MuscleTaskResult"},
+        {"muscle_cross_bridge_W", &B::muscleCrossBridge_W, &M::crossBridge_W, "sets x muscles"},
+        {"muscle_recovery_W", &B::muscleRecovery_W, &M::recovery_W, "sets x muscles"},
+        {"muscle_established_metabolic_rate_W", &B::muscleEstablishedMetabolicRate_W, &M::establishedMetabolicRate_W,
+         "sets x muscles"},
+    };
+    return columns;
+}
+
 KneeExtensionTask::BatchResult KneeExtensionTask::simulateBatch(const double* parameters, int numSets, int numColumns,
                                                                 const Settings& settings, int numThreads) const {
     validateSettings(settings);
@@ -290,9 +324,7 @@ KneeExtensionTask::BatchResult KneeExtensionTask::simulateBatch(const double* pa
     if (numThreads < 0) throw InvalidParameter("knee task batch", "threads", double(numThreads), "must be >= 0 (0: all)");
     const int nm = getNumMuscles();
     // Checked here as well as per row, so that an empty batch of the wrong shape is refused too.
-    if (numColumns != 3 * nm && numColumns != 12)
-        throw InvalidParameter("knee task batch", "number of columns", double(numColumns),
-                               parameterCountRequirement(nm));
+    getPulseLayoutOfSize(numColumns, "knee task batch", "number of columns");
     // Validate every row before anything runs: bad input is the caller's error, not a failure.
     std::vector<std::vector<Excitation>> sets;
     sets.reserve(numSets);
@@ -315,20 +347,10 @@ KneeExtensionTask::BatchResult KneeExtensionTask::simulateBatch(const double* pa
     out.muscleCodes = getMuscleCodes();
     const double nan = std::numeric_limits<double>::quiet_NaN();
     out.movementError_deg2s.assign(std::size_t(numSets) * settings.numCycles, nan);
-    out.totalMovementError_deg2s.assign(numSets, nan);
-    out.metabolicRate_W.assign(numSets, nan);
-    out.ergometerMeanPower_W.assign(numSets, nan);
-    out.activation_W.assign(numSets, nan);
-    out.crossBridge_W.assign(numSets, nan);
-    out.recovery_W.assign(numSets, nan);
-    out.basal_W.assign(numSets, nan);
-    out.musculotendonWork_J.assign(numSets, nan);
-    out.muscleMetabolicRate_W.assign(std::size_t(numSets) * nm, nan);
-    out.muscleActivation_W.assign(std::size_t(numSets) * nm, nan);
-    out.muscleCrossBridge_W.assign(std::size_t(numSets) * nm, nan);
-    out.muscleRecovery_W.assign(std::size_t(numSets) * nm, nan);
-    out.establishedMetabolicRate_W.assign(numSets, nan);
-    out.muscleEstablishedMetabolicRate_W.assign(std::size_t(numSets) * nm, nan);
+    const auto& setColumns = getBatchSetColumns();
+    const auto& muscleColumns = getBatchMuscleColumns();
+    for (const auto& c : setColumns) (out.*c.column).assign(std::size_t(numSets), nan);
+    for (const auto& c : muscleColumns) (out.*c.column).assign(std::size_t(numSets) * nm, nan);
     out.status.assign(numSets, 0);
     out.errors.assign(numSets, "");
 
@@ -351,24 +373,10 @@ KneeExtensionTask::BatchResult KneeExtensionTask::simulateBatch(const double* pa
                 const Result r = sim->run(sets[i], quiet);
                 for (int k = 0; k < settings.numCycles; ++k)
                     out.movementError_deg2s[std::size_t(i) * settings.numCycles + k] = r.movementError_deg2s[k];
-                out.totalMovementError_deg2s[i] = r.totalMovementError_deg2s;
-                out.metabolicRate_W[i] = r.metabolicRate_W;
-                out.ergometerMeanPower_W[i] = r.ergometerMeanPower_W;
-                out.activation_W[i] = r.activation_W;
-                out.crossBridge_W[i] = r.crossBridge_W;
-                out.recovery_W[i] = r.recovery_W;
-                out.basal_W[i] = r.basal_W;
-                out.musculotendonWork_J[i] = r.musculotendonWork_J;
-                out.establishedMetabolicRate_W[i] = r.establishedMetabolicRate_W;
-                for (int j = 0; j < nm; ++j) {
-                    const std::size_t ij = std::size_t(i) * nm + j;
-                    const MuscleResult& m = r.muscles[j];
-                    out.muscleMetabolicRate_W[ij] = m.metabolicRate_W;
-                    out.muscleActivation_W[ij] = m.activation_W;
-                    out.muscleCrossBridge_W[ij] = m.crossBridge_W;
-                    out.muscleRecovery_W[ij] = m.recovery_W;
-                    out.muscleEstablishedMetabolicRate_W[ij] = m.establishedMetabolicRate_W;
-                }
+                for (const auto& c : setColumns) (out.*c.column)[std::size_t(i)] = r.*c.value;
+                for (int j = 0; j < nm; ++j)
+                    for (const auto& c : muscleColumns)
+                        (out.*c.column)[std::size_t(i) * nm + j] = r.muscles[std::size_t(j)].*c.value;
             } catch (const std::exception& e) {
                 out.status[i] = 1;
                 out.errors[i] = e.what();
