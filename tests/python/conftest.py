@@ -52,6 +52,34 @@ def run_cli(*args, check=False, **kw):
     return proc
 
 
+def run_cli_in_process(*args, time_limit_s: int = 120):
+    """The command line called in this process (vo2sim.cli.main), returned as run_cli returns
+    it: for the bad-input cases, which are refused before any simulation, without a Python
+    start-up each (test_fuzz_inputs keeps one subprocess test of the installed command beside
+    them). A call past `time_limit_s` fails the test instead of hanging the suite."""
+    import contextlib
+    import io
+    import signal
+    from vo2sim.cli import main
+
+    def too_long(signum, frame):
+        raise TimeoutError(f"vo2sim {' '.join(map(str, args))}: still running after {time_limit_s} s")
+
+    out, err = io.StringIO(), io.StringIO()
+    previous = signal.signal(signal.SIGALRM, too_long)
+    signal.alarm(time_limit_s)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main([str(a) for a in args])
+            except SystemExit as e:  # argparse's usage errors
+                code = e.code if isinstance(e.code, int) else 1
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    return subprocess.CompletedProcess(list(args), code, out.getvalue(), err.getvalue())
+
+
 @pytest.fixture
 def cli():
     return run_cli

@@ -1,7 +1,9 @@
 """Hostile and broken input at every entry point: every file format vo2sim reads (parameter sets,
 knee models, energetics sets, fibre types, results and baselines, optimizer checkpoints, trial
-records, run settings, sensitivity files), the command line run as a user would (subprocesses,
-under a memory limit and a timeout) and the Python API (Hypothesis).
+records, run settings, sensitivity files), the command line (in this process for the refusals,
+which end before any simulation, with a timeout; as a user runs it, in subprocesses under a memory
+limit and a timeout, for the runs the cases start from, the size limits and a smoke test of the
+installed command) and the Python API (Hypothesis).
 
 Each case asserts what the issue asks of bad input: exit status 2 with ``vo2sim: error:`` and a
 message naming the input, or a documented exception type (DataFileError, InvalidParameterError,
@@ -24,7 +26,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import vo2sim
-from conftest import ROOT
+from conftest import ROOT, run_cli_in_process
 from vo2sim import _core, jsonfile
 from vo2sim.optimize import OptimizerError
 from vo2sim.predict import PredictSettings
@@ -47,6 +49,11 @@ def cli(*args, cwd=None):
     """`vo2sim ARGS` in a child process under the memory and time limits."""
     return subprocess.run([sys.executable, "-m", "vo2sim", *map(str, args)], capture_output=True, text=True,
                           timeout=TIME_LIMIT_S, preexec_fn=_limits, cwd=cwd)
+
+
+def refusal(*args):
+    """`vo2sim ARGS` in this process, for a case refused before any simulation."""
+    return run_cli_in_process(*args, time_limit_s=TIME_LIMIT_S)
 
 
 def assert_refused(proc, *names):
@@ -152,7 +159,7 @@ def test_a_hostile_file_is_refused_with_its_name_and_nothing_written(tmp_path, f
     data = hostile_documents(base)[hostile] if hostile else mutated(base, *mutation)
     f, out = tmp_path / "hostile.json", tmp_path / "out"
     f.write_bytes(data)
-    p = cli(*[{"FILE": f, "OUT": out}.get(a, a) for a in args])
+    p = refusal(*[{"FILE": f, "OUT": out}.get(a, a) for a in args])
     assert_refused(p, f)
     assert not out.exists()
 
@@ -165,7 +172,7 @@ def test_a_leading_byte_order_mark_is_read_as_if_absent(tmp_path, fmt):
         return
     f = tmp_path / "bom.json"
     f.write_bytes(BOM + base)
-    p = cli(*[{"FILE": f, "OUT": tmp_path / "out"}.get(a, a) for a in args])
+    p = refusal(*[{"FILE": f, "OUT": tmp_path / "out"}.get(a, a) for a in args])
     assert p.returncode == 0, p.stderr
 
 
@@ -329,7 +336,7 @@ def test_a_broken_sensitivity_file_is_refused_with_its_name(sensitivity_run, tmp
     (run / "sensitivity.json").unlink()
     before = snapshot(run)
     cases = "nominal,knee_min_80" if "knee_min_80" in rel else "nominal"
-    assert_refused(cli(*SENS, "--cases", cases, "--out", run, "--resume"), f)
+    assert_refused(refusal(*SENS, "--cases", cases, "--out", run, "--resume"), f)
     assert snapshot(run) == before
 
 
@@ -367,8 +374,22 @@ def test_a_broken_sensitivity_file_is_refused_with_its_name(sensitivity_run, tmp
 ])
 def test_an_impossible_number_on_the_command_line_is_refused_before_anything_is_written(tmp_path, args, named):
     out = tmp_path / "out"
-    assert_refused(cli(*[out if a == "OUT" else a for a in args]), named)
+    assert_refused(refusal(*[out if a == "OUT" else a for a in args]), named)
     assert not out.exists()
+
+
+def test_the_installed_command_refuses_as_the_in_process_call_does(tmp_path):
+    """The smoke test of the refusals above as a user meets them: the installed command, in its
+    own process under the limits, exits 2 with the same message as main() called here, for a bad
+    number, a bad file and an argparse usage error."""
+    model = tmp_path / "model.json"
+    model.write_text("{")
+    for args in (["muscle", "isometric", "--L0-m", "-1"], ["simulate", "--zero", "--model", model],
+                 ["predict", "--preset", "no_such_preset", "--out", tmp_path / "out"]):
+        child, here = cli(*args), refusal(*args)
+        assert (child.returncode, child.stderr) == (here.returncode, here.stderr) == (2, here.stderr), args
+        assert here.stderr.strip(), args
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_model_without_the_quadriceps_is_refused_before_a_prediction(tmp_path):
@@ -469,11 +490,12 @@ def test_any_number_of_the_model_set_to_an_extreme_is_refused_or_harmless(path, 
         assert str(e).startswith("fuzz.json")
         return
     try:
-        leg = vo2sim.Leg(model)
-    except _core.InvalidParameterError as e:  # what only the assembled system can see: an ankle on the knee axis
+        # What only the assembled system can see, an ankle on the knee axis, is refused when the
+        # system is first built: by the Leg, or by its first inverse dynamics.
+        r = vo2sim.Leg(model).inverse_dynamics(23.5, samples_per_cycle=16)
+    except _core.InvalidParameterError as e:
         assert e.parameter and e.value, str(e)
         return
-    r = leg.inverse_dynamics(23.5, samples_per_cycle=16)
     assert math.isfinite(r.ergometer_mean_power_W) and abs(r.ergometer_mean_power_W) < 1e4
 
 
@@ -568,7 +590,7 @@ def test_a_boolean_cycle_count_is_refused():
                                         (["--batch-sets", "100000000"], "bench: invalid --batch-sets = 100000000"),
                                         (["--opensim-rounds", "0"], "bench: invalid --opensim-rounds = 0: must be")])
 def test_bench_refuses_empty_repeats_and_batches_by_name(args, named):
-    assert_refused(cli("bench", "--no-opensim", "--cycles", "1", "--repeats", "1", *args), named)
+    assert_refused(refusal("bench", "--no-opensim", "--cycles", "1", "--repeats", "1", *args), named)
 
 
 # -- files that are not files ----------------------------------------------------------------------

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ROOT, run_cli, run_cli_in_process
 from vo2sim.predict import compare_results
 from predict_helpers import TINY_CLI, tiny_run  # noqa: F401 (tiny_run: a fixture)
 
@@ -101,8 +101,8 @@ def test_the_committed_baseline_still_holds(tmp_path, name, args):
 ])
 def test_bad_input_is_a_clear_error_with_no_output(tmp_path, args, match):
     out = tmp_path / "out"
-    r = run_cli("predict", "--preset", "quick", "--out", str(out), "--loads", "23.5", "--max-generations", "1", *args,
-             timeout=120)
+    r = run_cli_in_process("predict", "--preset", "quick", "--out", str(out), "--loads", "23.5", "--max-generations", "1",
+                           *args)
     assert r.returncode == 2 and "vo2sim: error:" in r.stderr and match in r.stderr, r.stderr
     assert not out.exists() or not any(out.rglob("*.json"))
 
