@@ -1,12 +1,12 @@
-"""The decomposition of a knee-task simulation (vo2sim.decomposition, docs/validity.md) against the
+"""The decomposition of a knee-task simulation (vo2sim.analyses.decomposition, docs/validity.md) against the
 physics the simulation integrates on its own: its parts add up to the task's integrated rates,
 work and energy balance over the cycle, co-contraction needs an opposing muscle that spends
 energy, and the fascicle ranges are in L0 and L0/s. One load, two cycles."""
 import pytest
 
 import vo2sim
-from vo2sim import decomposition as dc
-from vo2sim.report import _decomposition_section
+from vo2sim.analyses import decomposition as dc
+from vo2sim.reports.report import _decomposition_section
 from vo2sim.task import QUADRICEPS
 
 LOAD_W = 23.5
@@ -120,7 +120,7 @@ def test_fascicle_ranges_are_in_optimal_lengths_and_optimal_lengths_per_second(t
 def test_the_report_section_is_there_only_with_the_three_loads(task):
     assert _decomposition_section(_doc(task.typical_parameters(), loads_W=(23.5, 47.0)), task) == ""
     broken = _decomposition_section(_doc([0.5] * 7, loads_W=dc.DECOMPOSITION_LOADS_W), task)
-    assert "The decomposition failed" in broken and "parameters shape" in broken
+    assert "The decomposition failed" in broken and "number of excitation parameters = 7: must be 39" in broken
 
 
 @pytest.mark.slow
