@@ -99,15 +99,32 @@ void bindSettings(py::module_& m) {
     defNumber(c, "output_interval_s", &Settings::outputInterval_s, "sampling interval of the time series (s); 0: none");
     c.def("validate", [](const Settings& s) { KneeExtensionTask::validateSettings(s); },
           "raise InvalidParameterError naming the first setting out of its range");
-    c.def("__repr__", [](const py::object& self) {
-        std::string out = "KneeTaskSettings(";
-        bool first = true;
+    // Every field, from the bound properties themselves (the list above is the only one).
+    auto asDict = [](const py::object& self) {
+        py::dict d;
         const py::object property = py::module_::import("builtins").attr("property");
         for (const auto& item : py::type::of(self).attr("__dict__").attr("items")()) {
             const py::tuple kv = py::reinterpret_borrow<py::tuple>(item);
-            if (!py::isinstance(kv[1], property)) continue;
-            const std::string key = kv[0].cast<std::string>();
-            out += (first ? "" : ", ") + key + "=" + reprOf(self.attr(key.c_str()));
+            if (py::isinstance(kv[1], property)) d[kv[0]] = self.attr(kv[0]);
+        }
+        return d;
+    };
+    c.def("as_dict", asDict, "{setting: value}, in the order above");
+    c.def("__eq__", [asDict](const py::object& self, const py::object& other) {
+        return py::isinstance<Settings>(other) && asDict(self).equal(asDict(other));
+    });
+    // Sent to Dask workers by value (their transport); vo2sim never reads a pickle from a file.
+    c.def(py::pickle([asDict](const py::object& self) { return asDict(self); },
+                     [](const py::dict& d) {
+                         py::object s = py::cast(Settings());
+                         for (const auto& kv : d) py::setattr(s, kv.first, kv.second);
+                         return s.cast<Settings>();
+                     }));
+    c.def("__repr__", [asDict](const py::object& self) {
+        std::string out = "KneeTaskSettings(";
+        bool first = true;
+        for (const auto& kv : asDict(self)) {
+            out += (first ? "" : ", ") + kv.first.cast<std::string>() + "=" + reprOf(py::reinterpret_borrow<py::object>(kv.second));
             first = false;
         }
         return out + ")";

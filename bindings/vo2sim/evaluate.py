@@ -20,6 +20,7 @@ from typing import Dict, Optional
 import numpy as np
 
 from . import _core, inputs, jsonfile
+from ._core import KneeTaskSettings
 from .reproducibility import fingerprint
 
 __all__ = ["TaskSpec", "LocalEvaluator", "DaskEvaluator", "ClusterLostError", "make_evaluator",
@@ -78,8 +79,8 @@ def task_for_spec(spec: TaskSpec):
     return _TASKS[spec]
 
 
-def _run_chunk(spec: TaskSpec, P: np.ndarray, settings: dict, threads: Optional[int]) -> dict:
-    b = task_for_spec(spec).simulate_batch(P, threads=threads, **settings)
+def _run_chunk(spec: TaskSpec, P: np.ndarray, settings: KneeTaskSettings, threads: Optional[int]) -> dict:
+    b = task_for_spec(spec).simulate_batch(P, threads=threads, settings=settings)
     est = spec.established is not None
     return {"movement_error": b.movement_error_deg2s_per_cycle,
             "metabolic_rate_W": b.established_metabolic_rate_W if est else b.metabolic_rate_W,
@@ -101,7 +102,7 @@ class LocalEvaluator:
         self.spec, self.threads = spec, threads
         task_for_spec(spec)  # fail now on a bad model or energetics set
 
-    def __call__(self, P: np.ndarray, settings: dict) -> dict:
+    def __call__(self, P: np.ndarray, settings: KneeTaskSettings) -> dict:
         return _run_chunk(self.spec, np.asarray(P, dtype=float), settings, self.threads)
 
     def describe(self) -> str:
@@ -188,7 +189,7 @@ class DaskEvaluator:
         """Worker threads now in the cluster."""
         return max(1, sum(w.get("nthreads", 1) for w in self._workers().values()))
 
-    def __call__(self, P: np.ndarray, settings: dict) -> dict:
+    def __call__(self, P: np.ndarray, settings: KneeTaskSettings) -> dict:
         P = np.asarray(P, dtype=float)
         try:
             chunks = [c for c in np.array_split(P, min(len(P), self.slots)) if len(c)]

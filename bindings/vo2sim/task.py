@@ -218,12 +218,23 @@ class KneeTask:
             return self._core.simulate(ex, s)
         return self._core.simulate(_real_array(parameters, "knee task"), s)
 
-    def simulate_batch(self, parameters: np.ndarray, *, threads: Optional[int] = None, **settings) -> BatchResult:
+    def simulate_batch(self, parameters: np.ndarray, *, threads: Optional[int] = None,
+                       settings: Optional[KneeTaskSettings] = None, **setting_values) -> BatchResult:
         """Summaries of an (N x 39) or (N x 12) array of parameter sets on ``threads`` threads
-        (default: all cores). Bitwise the same results whatever the thread count."""
-        if "output_interval_s" in settings:
+        (default: all cores). Bitwise the same results whatever the thread count. The settings:
+        ``settings`` (a KneeTaskSettings, made once by the caller: an optimizer's objective) or
+        keyword values (see DEFAULT_SETTINGS), not both."""
+        if "output_interval_s" in setting_values:  # (a KneeTaskSettings' own is not used)
             raise TypeError("output_interval_s: simulate_batch keeps no time series")
-        s = make_settings(**settings)
+        if settings is None:
+            s = make_settings(**setting_values)
+        elif setting_values:
+            raise TypeError(f"simulate_batch: give settings or {', '.join(sorted(setting_values))}, not both")
+        elif not isinstance(settings, KneeTaskSettings):
+            raise _core.InvalidParameterError(f"knee task batch: invalid settings = {settings!r}: expected a "
+                                              f"KneeTaskSettings")
+        else:
+            s = settings
         P = _real_array(parameters, "knee task batch")
         if P.ndim != 2:
             sizes = [self.pulse_layout(q).num_parameters for q in (False, True)]

@@ -67,7 +67,7 @@ def main(argv=None) -> int:
     total = len(s.loads_W) * s.trials * s.max_generations * per_generation
     size = int(round(per_generation))
     task = KneeTask()
-    settings = {"load_W": LOAD_W, "num_cycles": s.num_cycles}
+    settings = s.search_settings(LOAD_W)
     pops = populations(task, size, a.batches, np.asarray(trial["parameters"]))
 
     one = LocalEvaluator(threads=1)

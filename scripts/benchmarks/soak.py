@@ -67,7 +67,8 @@ def _evaluator(task, a):
     """(run a batch, the simulating process's resident memory, close): this process's batch
     evaluator, or one Dask worker's."""
     from vo2sim.evaluate import LocalEvaluator, make_evaluator
-    settings = {"load_W": 23.5, "num_cycles": 1}
+    from vo2sim.task import make_settings
+    settings = make_settings(load_W=23.5, num_cycles=1)
     if not a.dask:
         ev = LocalEvaluator(threads=a.threads)
         return (lambda P: ev(P, settings)), rss_MiB, ev.close

@@ -343,3 +343,22 @@ def test_a_sets_size_gives_its_layout_and_the_study_counts_come_from_the_built_i
     assert np.array_equal(task.full_parameters(full), full)
     with pytest.raises(vo2sim.InvalidParameterError, match=r"= 38: must be 39 .* or 12 \(quadriceps VL VI VM RF only\)"):
         task.full_parameters(np.zeros(38))
+
+
+def test_settings_travel_by_value_and_a_batch_takes_them_whole(task):
+    """A KneeTaskSettings survives the transport to a Dask worker (pickle: what Dask does with a
+    task's arguments) with every field, and a batch given it whole simulates as one given the
+    same values by keyword; given both it is refused."""
+    import pickle
+    from vo2sim.task import make_settings
+    s = make_settings(load_W=11.0, num_cycles=1, relative_tolerance=3e-6, absolute_tolerance=3e-6)
+    back = pickle.loads(pickle.dumps(s))
+    assert back == s and back.as_dict() == s.as_dict() and back is not s
+    assert back != make_settings(load_W=11.0, num_cycles=1)
+    P = np.tile(task.typical_parameters(), (2, 1))
+    whole = task.simulate_batch(P, settings=back, threads=1)
+    keywords = task.simulate_batch(P, load_W=11.0, num_cycles=1, relative_tolerance=3e-6, absolute_tolerance=3e-6,
+                                   threads=1)
+    np.testing.assert_array_equal(whole.metabolic_rate_W, keywords.metabolic_rate_W)
+    with pytest.raises(TypeError, match="not both"):
+        task.simulate_batch(P, settings=s, load_W=11.0)

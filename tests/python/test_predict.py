@@ -189,3 +189,26 @@ def test_the_weighted_cost_is_movement_error_plus_ew_times_energy(tmp_path):
     for t in doc["loads"][0]["trials"]:
         assert t["cost"] == pytest.approx(t["movement_error_deg2s"] + 0.05 * t["metabolic_rate_W"], rel=1e-12)
         assert t["best_cost_per_generation"][-1] == pytest.approx(t["cost"], rel=1e-12)
+
+
+def test_a_trials_engine_settings_are_made_once_and_carry_the_search_tolerance():
+    """The objective hands every population the same typed KneeTaskSettings, made and checked once
+    for its trial: the load, the run's cycles and the search tolerance as CVODE's tolerances."""
+    from vo2sim.predict.objective import TrialObjective
+    from vo2sim.task import KneeTaskSettings
+    seen = []
+
+    def evaluate(X, settings):
+        seen.append(settings)
+        n = len(X)
+        return {"movement_error": np.full((n, 1), 4.0), "metabolic_rate_W": np.full(n, 50.0),
+                "muscle_metabolic_rate_W": np.zeros((n, 13)), "ergometer_mean_power_W": np.zeros(n),
+                "status": np.zeros(n, dtype=int), "errors": [""] * n}
+    objective = TrialObjective(evaluate, PredictSettings(num_cycles=2, search_tolerance=3e-6), 35.5, [0, 1, 2, 3])
+    objective(np.zeros((2, 12)))
+    objective(np.zeros((3, 12)))
+    assert len(seen) == 2 and seen[0] is seen[1] and isinstance(seen[0], KneeTaskSettings)
+    s = seen[0]
+    assert (s.load_W, s.num_cycles, s.relative_tolerance, s.absolute_tolerance) == (35.5, 2, 3e-6, 3e-6)
+    assert TrialObjective(evaluate, PredictSettings(), 0.0, [0]).task_settings.relative_tolerance == \
+        KneeTaskSettings().relative_tolerance  # no search tolerance: the engine's default

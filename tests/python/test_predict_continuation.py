@@ -57,8 +57,8 @@ class _LoadStub:
         self.err_at, self.seen = err_at, []
 
     def __call__(self, X, settings):
-        self.seen.append((settings["load_W"], np.array(X)))
-        return _StubEvaluator(np.full(len(X), self.err_at[settings["load_W"]]), np.full(len(X), 100.0))(X, settings)
+        self.seen.append((settings.load_W, np.array(X)))
+        return _StubEvaluator(np.full(len(X), self.err_at[settings.load_W]), np.full(len(X), 100.0))(X, settings)
 
 
 @pytest.mark.parametrize("loads,err_at,expected", [
@@ -212,7 +212,7 @@ def test_a_continuation_run_simulates_the_typical_set_once_per_load(tmp_path, mo
 
     class Spy(LocalEvaluator):
         def __call__(self, P, settings):
-            seen.extend((settings["load_W"], np.asarray(x, dtype=float).tobytes()) for x in P)
+            seen.extend((settings.load_W, np.asarray(x, dtype=float).tobytes()) for x in P)
             return super().__call__(P, settings)
 
     monkeypatch.setattr(pipeline, "make_evaluator", lambda scheduler, spec, **options: Spy(spec))

@@ -18,13 +18,11 @@ class TrialObjective:
 
     def __init__(self, evaluate, settings: PredictSettings, load: float, quad_columns: List[int]):
         self.evaluate, self.s, self.load, self.quad = evaluate, settings, load, quad_columns
+        self.task_settings = settings.search_settings(load)  # made and checked once per trial
         self.first_error: Optional[str] = None  # of a failed simulation, for the message if all fail
 
     def __call__(self, X: np.ndarray):
-        settings = {"load_W": self.load, "num_cycles": self.s.num_cycles}
-        if self.s.search_tolerance is not None:
-            settings.update(relative_tolerance=self.s.search_tolerance, absolute_tolerance=self.s.search_tolerance)
-        r = self.evaluate(X, settings)
+        r = self.evaluate(X, self.task_settings)
         err = r["movement_error"][:, -1]
         E = r["metabolic_rate_W"]
         Eq = r["muscle_metabolic_rate_W"][:, self.quad].sum(axis=1)
@@ -50,11 +48,12 @@ class RememberingEvaluator:
     def __init__(self, evaluate):
         self.evaluate, self.known = evaluate, {}
 
-    def __call__(self, X: np.ndarray, settings: dict) -> dict:
+    def __call__(self, X: np.ndarray, settings: "_core.KneeTaskSettings") -> dict:
         X = np.asarray(X, dtype=float)
         if not len(X):
             return self.evaluate(X, settings)
-        key = lambda x: (tuple(sorted(settings.items())), x.tobytes())  # noqa: E731
+        fields = tuple(settings.as_dict().items())
+        key = lambda x: (fields, x.tobytes())  # noqa: E731
         new = [i for i, x in enumerate(X) if key(x) not in self.known]
         if new:
             r = self.evaluate(X[new], settings)

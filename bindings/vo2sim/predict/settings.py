@@ -98,6 +98,14 @@ class PredictSettings:
         """The movement error (deg^2 s per cycle) the search accepts: ERROR_LIMIT_DEG2S x (1 - acceptance_margin)."""
         return ERROR_LIMIT_DEG2S * (1.0 - self.acceptance_margin)
 
+    def search_settings(self, load_W: float) -> "_core.KneeTaskSettings":
+        """The engine's settings of the search's simulations at one load: the task's defaults
+        with this run's cycles and, when set, search_tolerance as CVODE's tolerances; checked."""
+        values = {"load_W": load_W, "num_cycles": self.num_cycles}
+        if self.search_tolerance is not None:
+            values.update(relative_tolerance=self.search_tolerance, absolute_tolerance=self.search_tolerance)
+        return make_settings(**values)
+
     def validate(self) -> None:
         """Raise InvalidParameterError (or OptimizerError, a ValueError too) naming the first
         invalid setting and its range; called before anything is written."""
