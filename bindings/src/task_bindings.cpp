@@ -171,6 +171,11 @@ void bindResults(py::module_& m) {
     mr.def("__repr__", [](const MuscleResult& r) {
         return "MuscleTaskResult(" + r.code + ", metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ")";
     });
+    // What `vo2sim simulate --json` reports of each muscle (vo2sim.task.summary; docs/cli.md):
+    // named here, beside the fields, once.
+    mr.attr("summary_fields") = py::make_tuple("metabolic_rate_W", "activation_W", "cross_bridge_W", "recovery_W",
+                                               "musculotendon_work_J", "active_work_J");
+    mr.attr("summary_series") = py::make_tuple("excitation", "tendon_force_N", "fascicle_length_norm");
 
     py::class_<Result> res(m, "TaskResult", "One simulation of the knee task. Angles follow the study (deg, 180 = straight).");
     defSeries(res, "time_s", &Result::time_s, "sample times");
@@ -210,6 +215,16 @@ void bindResults(py::module_& m) {
     }, "steps, right-hand sides, Jacobians, restarts and the muscles whose U_eff was imposed");
     res.def_property_readonly("acceptable", &Result::isAcceptable,
                               "the study's criterion on the averaging cycle: movement error <= 5 deg^2 s");
+    // What `vo2sim simulate --json` reports (vo2sim.task.summary; docs/cli.md), named beside the
+    // fields, once: the scalars and per-cycle values, the cycles' energy balance (its keys without
+    // "cycle_" and "_J") and the time series.
+    res.attr("summary_fields") = py::make_tuple(
+        "movement_error_deg2s_per_cycle", "total_movement_error_deg2s", "averaging_cycle", "metabolic_rate_W",
+        "activation_W", "cross_bridge_W", "recovery_W", "basal_W", "cycle_metabolic_rate_W", "musculotendon_work_J",
+        "ergometer_load_W", "ergometer_mean_power_W", "integrator_statistics");
+    res.attr("energy_balance_fields") = py::make_tuple("cycle_musculotendon_work_J", "cycle_mechanical_energy_change_J",
+                                                       "cycle_ergometer_work_J");
+    res.attr("summary_series") = py::make_tuple("time_s", "knee_angle_deg", "knee_speed_deg_s", "target_angle_deg");
     res.def("__repr__", [](const Result& r) {
         return "TaskResult(metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ", movement error " +
                (r.movementError_deg2s.empty() ? std::string("none") : std::to_string(r.movementError_deg2s.back())) +

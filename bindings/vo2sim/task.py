@@ -74,42 +74,22 @@ def study_parameter_count(quadriceps_only: bool = False) -> int:
 
 
 def summary(result: TaskResult, include_series: bool = True) -> dict:
-    """A TaskResult as the JSON of ``vo2sim simulate --json`` (its keys, docs/cli.md)."""
+    """A TaskResult as the JSON of ``vo2sim simulate --json`` (its keys, docs/cli.md): the fields
+    the bound classes name (TaskResult.summary_fields, MuscleTaskResult.summary_fields and their
+    series), with the criterion as ``acceptable_kinematics`` and the cycles' energy balance
+    grouped as ``energy_balance_J``."""
+    def fields(obj, names):
+        return {name: getattr(obj, name) for name in names}
+
     r = result
-    d = {
-        "movement_error_deg2s_per_cycle": r.movement_error_deg2s_per_cycle,
-        "total_movement_error_deg2s": r.total_movement_error_deg2s,
-        "averaging_cycle": r.averaging_cycle,
-        "acceptable_kinematics": r.acceptable,
-        "metabolic_rate_W": r.metabolic_rate_W,
-        "activation_W": r.activation_W,
-        "cross_bridge_W": r.cross_bridge_W,
-        "recovery_W": r.recovery_W,
-        "basal_W": r.basal_W,
-        "cycle_metabolic_rate_W": r.cycle_metabolic_rate_W,
-        "musculotendon_work_J": r.musculotendon_work_J,
-        "ergometer_load_W": r.ergometer_load_W,
-        "ergometer_mean_power_W": r.ergometer_mean_power_W,
-        "energy_balance_J": {
-            "musculotendon_work": r.cycle_musculotendon_work_J,
-            "mechanical_energy_change": r.cycle_mechanical_energy_change_J,
-            "ergometer_work": r.cycle_ergometer_work_J,
-        },
-        "integrator_statistics": r.integrator_statistics,
-    }
-    per = {}
-    for code, m in r.per_muscle.items():
-        e = {"metabolic_rate_W": m.metabolic_rate_W, "activation_W": m.activation_W,
-             "cross_bridge_W": m.cross_bridge_W, "recovery_W": m.recovery_W,
-             "musculotendon_work_J": m.musculotendon_work_J, "active_work_J": m.active_work_J}
-        if include_series:
-            e.update(excitation=m.excitation, tendon_force_N=m.tendon_force_N,
-                     fascicle_length_norm=m.fascicle_length_norm)
-        per[code] = e
-    d["per_muscle"] = per
+    d = fields(r, TaskResult.summary_fields)
+    d["acceptable_kinematics"] = r.acceptable
+    d["energy_balance_J"] = {name[len("cycle_"):-len("_J")]: getattr(r, name) for name in TaskResult.energy_balance_fields}
+    d["per_muscle"] = {code: {**fields(m, MuscleTaskResult.summary_fields),
+                              **(fields(m, MuscleTaskResult.summary_series) if include_series else {})}
+                       for code, m in r.per_muscle.items()}
     if include_series:
-        d.update(time_s=r.time_s, knee_angle_deg=r.knee_angle_deg,
-                 knee_speed_deg_s=r.knee_speed_deg_s, target_angle_deg=r.target_angle_deg)
+        d.update(fields(r, TaskResult.summary_series))
     return d
 
 

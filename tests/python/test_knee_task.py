@@ -362,3 +362,21 @@ def test_settings_travel_by_value_and_a_batch_takes_them_whole(task):
     np.testing.assert_array_equal(whole.metabolic_rate_W, keywords.metabolic_rate_W)
     with pytest.raises(TypeError, match="not both"):
         task.simulate_batch(P, settings=s, load_W=11.0)
+
+
+def test_the_simulate_summary_reports_bound_fields_only(task):
+    """vo2sim simulate --json's fields are named once, beside the bound fields: each name is a
+    property of its class, and the summary carries its value (the series only when asked)."""
+    from vo2sim.task import MuscleTaskResult, TaskResult, summary
+    named = {TaskResult: TaskResult.summary_fields + TaskResult.summary_series + TaskResult.energy_balance_fields,
+             MuscleTaskResult: MuscleTaskResult.summary_fields + MuscleTaskResult.summary_series}
+    for cls, names in named.items():
+        assert len(set(names)) == len(names)
+        for name in names:
+            assert isinstance(vars(cls).get(name), property), f"{cls.__name__}.{name}"
+    r = task.simulate(task.typical_parameters(), num_cycles=1, output_interval_s=0.1)
+    d, short = summary(r), summary(r, include_series=False)
+    assert d["metabolic_rate_W"] == r.metabolic_rate_W and d["acceptable_kinematics"] == r.acceptable
+    assert np.array_equal(d["energy_balance_J"]["ergometer_work"], r.cycle_ergometer_work_J)
+    assert np.array_equal(d["per_muscle"]["VL"]["excitation"], r.per_muscle["VL"].excitation)
+    assert "time_s" in d and "time_s" not in short and "excitation" not in short["per_muscle"]["VL"]
