@@ -8,10 +8,26 @@
 #include "vo2sim/InvalidParameter.h"
 #include "vo2sim/Tsianos2012Muscle.h"
 
+#include "header_docs.h"  // generated from the public headers (bindings/src/header_docs.py)
+
+#include <cstring>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace vo2sim_py {
+
+/// A public header's documentation of a field, "Class::member" (nested classes joined by "::"),
+/// as the header writes it: the docstring of the field's binding, so that the two cannot say
+/// different things. A binding that names a field its header does not document fails when the
+/// module is imported, naming the field.
+inline const char* headerDoc(const char* name) {
+    for (const auto& entry : header_docs::kEntries)
+        if (std::strcmp(entry.name, name) == 0) return entry.doc;
+    throw std::logic_error(std::string("vo2sim._core: the public headers document no field ") + name);
+}
+/// headerDoc of `cls::member`, written as the C++ names them: VO2SIM_DOC(MuscleTrajectory, time).
+#define VO2SIM_DOC(cls, member) ::vo2sim_py::headerDoc(#cls "::" #member)
 
 namespace py = pybind11;
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;

@@ -35,69 +35,69 @@ void bindResults(py::module_& m) {
             t.def_property_readonly((prefix + types[i] + suffix).c_str(),
                                     [field, i](const T& r) { return toArray((r.*field)[i]); }, doc);
     };
-    series("time_s", &T::time, "(s)");
-    series("excitation", &T::excitation, "u (0..1) driving the interval ending here");
-    series("effective_excitation", &T::effectiveExcitation, "U_eff (lumped) or u (discrete)");
-    series("musculotendon_length_m", &T::musculotendonLength, "L_MT (m)");
-    series("musculotendon_speed_m_per_s", &T::musculotendonSpeed, "dL_MT/dt (m/s)");
-    series("tendon_force_N", &T::tendonForce, "F_SE (N): the muscle's force on its path");
-    series("fiber_force_N", &T::fiberForce, "F_CE (N)");
-    series("active_force_N", &T::activeForce, "active part of F_CE (N)");
-    series("fascicle_length_norm", &T::fascicleLength, "L (L0 units)");
-    series("fascicle_velocity_L0_per_s", &T::fascicleVelocity, "V (L0/s, negative shortening)");
-    series("tendon_length_norm", &T::tendonLength, "L_SE (L0T units)");
-    perType("activation_", "", &T::activation, "per-type active state (0..1)");
-    perType("recruited_fraction_", "", &T::recruitedFraction, "per-type recruited PCSA share");
-    perType("activation_rate_", "_W", &T::activationRate, "per-type activation heat rate E_a (W)");
-    perType("cross_bridge_rate_", "_W", &T::crossBridgeRate, "per-type cross-bridge rate E_xb (W)");
-    perType("recovery_rate_", "_W", &T::recoveryRate, "per-type recovery rate E_rec (W)");
-    series("activation_rate_W", &T::activationRateTotal, "(W)");
-    series("cross_bridge_rate_W", &T::crossBridgeRateTotal, "(W)");
-    series("recovery_rate_W", &T::recoveryRateTotal, "(W)");
-    series("basal_rate_W", &T::basalRate, "(W), 0 unless enabled");
-    series("metabolic_rate_W", &T::metabolicRate, "total E (W)");
-    series("mechanical_power_W", &T::mechanicalPower, "P (W), positive when shortening");
-    series("heat_rate_W", &T::heatRate, "E - P (W)");
-    series("metabolic_energy_J", &T::metabolicEnergy, "(J)");
-    series("activation_energy_J", &T::activationEnergy, "(J)");
-    series("cross_bridge_energy_J", &T::crossBridgeEnergy, "(J)");
-    series("recovery_energy_J", &T::recoveryEnergy, "(J)");
-    series("basal_energy_J", &T::basalEnergy, "(J)");
-    perType("initial_energy_", "_J", &T::initialEnergy, "per-type activation + cross-bridge energy (J)");
-    series("mechanical_work_J", &T::mechanicalWork, "net work of the contractile element (J)");
-    series("positive_work_J", &T::positiveWork, "integral of max(P, 0) (J)");
-    series("heat_J", &T::heat, "(J)");
-    series("final_state", &T::finalState, "the state at the end (a start for another experiment)");
+    series("time_s", &T::time, VO2SIM_DOC(MuscleTrajectory, time));
+    series("excitation", &T::excitation, VO2SIM_DOC(MuscleTrajectory, excitation));
+    series("effective_excitation", &T::effectiveExcitation, VO2SIM_DOC(MuscleTrajectory, effectiveExcitation));
+    series("musculotendon_length_m", &T::musculotendonLength, VO2SIM_DOC(MuscleTrajectory, musculotendonLength));
+    series("musculotendon_speed_m_per_s", &T::musculotendonSpeed, VO2SIM_DOC(MuscleTrajectory, musculotendonSpeed));
+    series("tendon_force_N", &T::tendonForce, VO2SIM_DOC(MuscleTrajectory, tendonForce));
+    series("fiber_force_N", &T::fiberForce, VO2SIM_DOC(MuscleTrajectory, fiberForce));
+    series("active_force_N", &T::activeForce, VO2SIM_DOC(MuscleTrajectory, activeForce));
+    series("fascicle_length_norm", &T::fascicleLength, VO2SIM_DOC(MuscleTrajectory, fascicleLength));
+    series("fascicle_velocity_L0_per_s", &T::fascicleVelocity, VO2SIM_DOC(MuscleTrajectory, fascicleVelocity));
+    series("tendon_length_norm", &T::tendonLength, VO2SIM_DOC(MuscleTrajectory, tendonLength));
+    perType("activation_", "", &T::activation, VO2SIM_DOC(MuscleTrajectory, activation));
+    perType("recruited_fraction_", "", &T::recruitedFraction, VO2SIM_DOC(MuscleTrajectory, recruitedFraction));
+    perType("activation_rate_", "_W", &T::activationRate, VO2SIM_DOC(MuscleTrajectory, activationRate));
+    perType("cross_bridge_rate_", "_W", &T::crossBridgeRate, VO2SIM_DOC(MuscleTrajectory, crossBridgeRate));
+    perType("recovery_rate_", "_W", &T::recoveryRate, VO2SIM_DOC(MuscleTrajectory, recoveryRate));
+    series("activation_rate_W", &T::activationRateTotal, VO2SIM_DOC(MuscleTrajectory, activationRateTotal));
+    series("cross_bridge_rate_W", &T::crossBridgeRateTotal, VO2SIM_DOC(MuscleTrajectory, crossBridgeRateTotal));
+    series("recovery_rate_W", &T::recoveryRateTotal, VO2SIM_DOC(MuscleTrajectory, recoveryRateTotal));
+    series("basal_rate_W", &T::basalRate, VO2SIM_DOC(MuscleTrajectory, basalRate));
+    series("metabolic_rate_W", &T::metabolicRate, VO2SIM_DOC(MuscleTrajectory, metabolicRate));
+    series("mechanical_power_W", &T::mechanicalPower, VO2SIM_DOC(MuscleTrajectory, mechanicalPower));
+    series("heat_rate_W", &T::heatRate, VO2SIM_DOC(MuscleTrajectory, heatRate));
+    series("metabolic_energy_J", &T::metabolicEnergy, VO2SIM_DOC(MuscleTrajectory, metabolicEnergy));
+    series("activation_energy_J", &T::activationEnergy, VO2SIM_DOC(MuscleTrajectory, activationEnergy));
+    series("cross_bridge_energy_J", &T::crossBridgeEnergy, VO2SIM_DOC(MuscleTrajectory, crossBridgeEnergy));
+    series("recovery_energy_J", &T::recoveryEnergy, VO2SIM_DOC(MuscleTrajectory, recoveryEnergy));
+    series("basal_energy_J", &T::basalEnergy, VO2SIM_DOC(MuscleTrajectory, basalEnergy));
+    perType("initial_energy_", "_J", &T::initialEnergy, VO2SIM_DOC(MuscleTrajectory, initialEnergy));
+    series("mechanical_work_J", &T::mechanicalWork, VO2SIM_DOC(MuscleTrajectory, mechanicalWork));
+    series("positive_work_J", &T::positiveWork, VO2SIM_DOC(MuscleTrajectory, positiveWork));
+    series("heat_J", &T::heat, VO2SIM_DOC(MuscleTrajectory, heat));
+    series("final_state", &T::finalState, VO2SIM_DOC(MuscleTrajectory, finalState));
     t.def_property_readonly("solver_stats", [](const T& r) {
         return integratorStatistics(r.numSteps, r.numRhsEvaluations, r.numJacobianEvaluations, r.numRestarts);
     }, "CVODE's steps, right-hand sides, Jacobians and restarts");
 
     using F = Tsianos2012Muscle::FiberTypeOutputs;
     py::class_<F>(m, "FiberTypeOutputs", "One fibre type's part of MuscleOutputs")
-        .def_readonly("recruited_fraction", &F::recruitedFraction, "recruited share of this type's PCSA, 0..1")
-        .def_readonly("activation", &F::activation, "the type's active state, 0..1")
-        .def_readonly("activation_rate_W", &F::activationRate, "E_a,i (W)")
-        .def_readonly("cross_bridge_rate_W", &F::crossBridgeRate, "E_xb,i (W)")
-        .def_readonly("recovery_rate_W", &F::recoveryRate, "E_rec,i (W)");
+        .def_readonly("recruited_fraction", &F::recruitedFraction, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, recruitedFraction))
+        .def_readonly("activation", &F::activation, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, activation))
+        .def_readonly("activation_rate_W", &F::activationRate, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, activationRate))
+        .def_readonly("cross_bridge_rate_W", &F::crossBridgeRate, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, crossBridgeRate))
+        .def_readonly("recovery_rate_W", &F::recoveryRate, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, recoveryRate));
     using O = Tsianos2012Muscle::Outputs;
     py::class_<O>(m, "MuscleOutputs", "The muscle's outputs at one state and input (Tsianos2012Muscle::calcOutputs)")
-        .def_readonly("fascicle_length_norm", &O::fascicleLength, "L (L0 units)")
-        .def_readonly("fascicle_velocity_L0_per_s", &O::fascicleVelocity, "V (L0/s, negative shortening)")
-        .def_readonly("tendon_length_norm", &O::tendonLength, "L_SE (L0T units)")
-        .def_readonly("effective_excitation", &O::effectiveExcitation, "U_eff (lumped) or U (discrete)")
-        .def_readonly("tendon_force_N", &O::tendonForce, "F_SE (N): the force the muscle applies to its path")
-        .def_readonly("fiber_force_N", &O::fiberForce, "F_CE (N)")
-        .def_readonly("active_force_N", &O::activeForce, "force of the active element (N)")
-        .def_readonly("parallel_elastic_force_N", &O::parallelElasticForce, "F_CE - active_force_N (N)")
+        .def_readonly("fascicle_length_norm", &O::fascicleLength, VO2SIM_DOC(Tsianos2012Muscle::Outputs, fascicleLength))
+        .def_readonly("fascicle_velocity_L0_per_s", &O::fascicleVelocity, VO2SIM_DOC(Tsianos2012Muscle::Outputs, fascicleVelocity))
+        .def_readonly("tendon_length_norm", &O::tendonLength, VO2SIM_DOC(Tsianos2012Muscle::Outputs, tendonLength))
+        .def_readonly("effective_excitation", &O::effectiveExcitation, VO2SIM_DOC(Tsianos2012Muscle::Outputs, effectiveExcitation))
+        .def_readonly("tendon_force_N", &O::tendonForce, VO2SIM_DOC(Tsianos2012Muscle::Outputs, tendonForce))
+        .def_readonly("fiber_force_N", &O::fiberForce, VO2SIM_DOC(Tsianos2012Muscle::Outputs, fiberForce))
+        .def_readonly("active_force_N", &O::activeForce, VO2SIM_DOC(Tsianos2012Muscle::Outputs, activeForce))
+        .def_readonly("parallel_elastic_force_N", &O::parallelElasticForce, VO2SIM_DOC(Tsianos2012Muscle::Outputs, parallelElasticForce))
         .def_property_readonly("slow", [](const O& o) { return o.fiberTypes[0]; }, "the slow fibres' part")
         .def_property_readonly("fast", [](const O& o) { return o.fiberTypes[1]; }, "the fast fibres' part")
-        .def_readonly("activation_rate_W", &O::activationRate, "(W)")
-        .def_readonly("cross_bridge_rate_W", &O::crossBridgeRate, "(W)")
-        .def_readonly("recovery_rate_W", &O::recoveryRate, "(W)")
-        .def_readonly("basal_rate_W", &O::basalRate, "(W)")
-        .def_readonly("metabolic_rate_W", &O::metabolicRate, "total (W)")
-        .def_readonly("mechanical_power_W", &O::mechanicalPower, "(W), positive when shortening")
-        .def_readonly("heat_rate_W", &O::heatRate, "metabolic_rate_W - mechanical_power_W (W)");
+        .def_readonly("activation_rate_W", &O::activationRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, activationRate))
+        .def_readonly("cross_bridge_rate_W", &O::crossBridgeRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, crossBridgeRate))
+        .def_readonly("recovery_rate_W", &O::recoveryRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, recoveryRate))
+        .def_readonly("basal_rate_W", &O::basalRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, basalRate))
+        .def_readonly("metabolic_rate_W", &O::metabolicRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, metabolicRate))
+        .def_readonly("mechanical_power_W", &O::mechanicalPower, VO2SIM_DOC(Tsianos2012Muscle::Outputs, mechanicalPower))
+        .def_readonly("heat_rate_W", &O::heatRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, heatRate));
 }
 
 }  // namespace

@@ -150,24 +150,23 @@ void bindResults(py::module_& m) {
     py::class_<MuscleResult> mr(m, "MuscleTaskResult",
                                 "One muscle's part of a knee-task simulation (over the averaging cycle unless said "
                                 "otherwise; time series at the output interval)");
-    mr.def_readonly("code", &MuscleResult::code)
-        .def_readonly("metabolic_rate_W", &MuscleResult::metabolicRate_W, "mean total")
-        .def_readonly("activation_W", &MuscleResult::activation_W)
-        .def_readonly("cross_bridge_W", &MuscleResult::crossBridge_W)
-        .def_readonly("recovery_W", &MuscleResult::recovery_W)
-        .def_readonly("basal_W", &MuscleResult::basal_W)
-        .def_readonly("musculotendon_work_J", &MuscleResult::musculotendonWork_J, "work done on the leg over the cycle")
-        .def_readonly("active_work_J", &MuscleResult::activeWork_J, "work of the active contractile element")
-        .def_readonly("established_metabolic_rate_W", &MuscleResult::establishedMetabolicRate_W,
-                      "the task's established energetics model (NaN if none)");
-    defSeries(mr, "excitation", &MuscleResult::excitation, "time series, 0..1");
-    defSeries(mr, "tendon_force_N", &MuscleResult::tendonForce_N, "time series");
-    defSeries(mr, "fascicle_length_norm", &MuscleResult::fascicleLength_norm, "L / L0");
-    defSeries(mr, "activation", &MuscleResult::activation, "active state sum_i Fpcsa_i R_i Af_i, 0..1");
-    defSeries(mr, "fascicle_velocity_L0_per_s", &MuscleResult::fascicleVelocity_L0_per_s, "negative shortening");
-    defSeries(mr, "fiber_force_N", &MuscleResult::fiberForce_N, "F_CE");
-    defSeries(mr, "active_force_N", &MuscleResult::activeForce_N, "the active element's part of F_CE");
-    defSeries(mr, "force_length_multiplier", &MuscleResult::forceLengthMultiplier, "PCSA-weighted FL(L)");
+    mr.def_readonly("code", &MuscleResult::code, VO2SIM_DOC(KneeExtensionTask::MuscleResult, code))
+        .def_readonly("metabolic_rate_W", &MuscleResult::metabolicRate_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, metabolicRate_W))
+        .def_readonly("activation_W", &MuscleResult::activation_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activation_W))
+        .def_readonly("cross_bridge_W", &MuscleResult::crossBridge_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, crossBridge_W))
+        .def_readonly("recovery_W", &MuscleResult::recovery_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, recovery_W))
+        .def_readonly("basal_W", &MuscleResult::basal_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, basal_W))
+        .def_readonly("musculotendon_work_J", &MuscleResult::musculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::MuscleResult, musculotendonWork_J))
+        .def_readonly("active_work_J", &MuscleResult::activeWork_J, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activeWork_J))
+        .def_readonly("established_metabolic_rate_W", &MuscleResult::establishedMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, establishedMetabolicRate_W));
+    defSeries(mr, "excitation", &MuscleResult::excitation, VO2SIM_DOC(KneeExtensionTask::MuscleResult, excitation));
+    defSeries(mr, "tendon_force_N", &MuscleResult::tendonForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, tendonForce_N));
+    defSeries(mr, "fascicle_length_norm", &MuscleResult::fascicleLength_norm, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fascicleLength_norm));
+    defSeries(mr, "activation", &MuscleResult::activation, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activation));
+    defSeries(mr, "fascicle_velocity_L0_per_s", &MuscleResult::fascicleVelocity_L0_per_s, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fascicleVelocity_L0_per_s));
+    defSeries(mr, "fiber_force_N", &MuscleResult::fiberForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fiberForce_N));
+    defSeries(mr, "active_force_N", &MuscleResult::activeForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activeForce_N));
+    defSeries(mr, "force_length_multiplier", &MuscleResult::forceLengthMultiplier, VO2SIM_DOC(KneeExtensionTask::MuscleResult, forceLengthMultiplier));
     mr.def("__repr__", [](const MuscleResult& r) {
         return "MuscleTaskResult(" + r.code + ", metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ")";
     });
@@ -178,29 +177,26 @@ void bindResults(py::module_& m) {
     mr.attr("summary_series") = py::make_tuple("excitation", "tendon_force_N", "fascicle_length_norm");
 
     py::class_<Result> res(m, "TaskResult", "One simulation of the knee task. Angles follow the study (deg, 180 = straight).");
-    defSeries(res, "time_s", &Result::time_s, "sample times");
-    defSeries(res, "knee_angle_deg", &Result::kneeAngle_deg, "study knee angle");
-    defSeries(res, "knee_speed_deg_s", &Result::kneeSpeed_deg_s, "its rate");
-    defSeries(res, "target_angle_deg", &Result::targetAngle_deg, "the target sinusoid");
-    defSeries(res, "movement_error_deg2s_per_cycle", &Result::movementError_deg2s, "integral of (theta - theta_d)^2 per cycle");
-    res.def_readonly("total_movement_error_deg2s", &Result::totalMovementError_deg2s, "over the whole bout (the study's cost term)")
-        .def_readonly("averaging_cycle", &Result::averagingCycle)
-        .def_readonly("metabolic_rate_W", &Result::metabolicRate_W, "mean over the averaging cycle, all muscles")
-        .def_readonly("established_metabolic_rate_W", &Result::establishedMetabolicRate_W,
-                      "the same, the task's established model (NaN if none)")
-        .def_readonly("activation_W", &Result::activation_W)
-        .def_readonly("cross_bridge_W", &Result::crossBridge_W)
-        .def_readonly("recovery_W", &Result::recovery_W)
-        .def_readonly("basal_W", &Result::basal_W);
-    defSeries(res, "cycle_metabolic_rate_W", &Result::cycleMetabolicRate_W, "mean metabolic rate of every cycle");
-    res.def_readonly("musculotendon_work_J", &Result::musculotendonWork_J, "all muscles, averaging cycle")
-        .def_readonly("ergometer_load_W", &Result::ergometerLoad_W, "P of the ergometer law")
-        .def_readonly("ergometer_mean_power_W", &Result::ergometerMeanPower_W,
-                      "absorbed on the simulated motion, averaging cycle");
-    defSeries(res, "cycle_musculotendon_work_J", &Result::cycleMusculotendonWork_J, "muscle work on the leg per cycle");
-    defSeries(res, "cycle_mechanical_energy_change_J", &Result::cycleMechanicalEnergyChange_J,
-              "change of the leg's kinetic + potential energy per cycle");
-    defSeries(res, "cycle_ergometer_work_J", &Result::cycleErgometerWork_J, "work absorbed by the ergometer per cycle");
+    defSeries(res, "time_s", &Result::time_s, VO2SIM_DOC(KneeExtensionTask::Result, time_s));
+    defSeries(res, "knee_angle_deg", &Result::kneeAngle_deg, VO2SIM_DOC(KneeExtensionTask::Result, kneeAngle_deg));
+    defSeries(res, "knee_speed_deg_s", &Result::kneeSpeed_deg_s, VO2SIM_DOC(KneeExtensionTask::Result, kneeSpeed_deg_s));
+    defSeries(res, "target_angle_deg", &Result::targetAngle_deg, VO2SIM_DOC(KneeExtensionTask::Result, targetAngle_deg));
+    defSeries(res, "movement_error_deg2s_per_cycle", &Result::movementError_deg2s, VO2SIM_DOC(KneeExtensionTask::Result, movementError_deg2s));
+    res.def_readonly("total_movement_error_deg2s", &Result::totalMovementError_deg2s, VO2SIM_DOC(KneeExtensionTask::Result, totalMovementError_deg2s))
+        .def_readonly("averaging_cycle", &Result::averagingCycle, VO2SIM_DOC(KneeExtensionTask::Result, averagingCycle))
+        .def_readonly("metabolic_rate_W", &Result::metabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, metabolicRate_W))
+        .def_readonly("established_metabolic_rate_W", &Result::establishedMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, establishedMetabolicRate_W))
+        .def_readonly("activation_W", &Result::activation_W, VO2SIM_DOC(KneeExtensionTask::Result, activation_W))
+        .def_readonly("cross_bridge_W", &Result::crossBridge_W, VO2SIM_DOC(KneeExtensionTask::Result, crossBridge_W))
+        .def_readonly("recovery_W", &Result::recovery_W, VO2SIM_DOC(KneeExtensionTask::Result, recovery_W))
+        .def_readonly("basal_W", &Result::basal_W, VO2SIM_DOC(KneeExtensionTask::Result, basal_W));
+    defSeries(res, "cycle_metabolic_rate_W", &Result::cycleMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, cycleMetabolicRate_W));
+    res.def_readonly("musculotendon_work_J", &Result::musculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::Result, musculotendonWork_J))
+        .def_readonly("ergometer_load_W", &Result::ergometerLoad_W, VO2SIM_DOC(KneeExtensionTask::Result, ergometerLoad_W))
+        .def_readonly("ergometer_mean_power_W", &Result::ergometerMeanPower_W, VO2SIM_DOC(KneeExtensionTask::Result, ergometerMeanPower_W));
+    defSeries(res, "cycle_musculotendon_work_J", &Result::cycleMusculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleMusculotendonWork_J));
+    defSeries(res, "cycle_mechanical_energy_change_J", &Result::cycleMechanicalEnergyChange_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleMechanicalEnergyChange_J));
+    defSeries(res, "cycle_ergometer_work_J", &Result::cycleErgometerWork_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleErgometerWork_J));
     res.def_property_readonly("per_muscle", [](const py::object& self) {
         const Result& r = self.cast<const Result&>();
         py::dict d;

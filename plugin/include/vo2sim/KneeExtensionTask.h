@@ -161,9 +161,12 @@ public:
 
     /// Per muscle, over the averaging cycle unless said otherwise.
     struct MuscleResult {
-        std::string code;
+        std::string code;             ///< the muscle's code in the model (VL, VI, ...)
         double metabolicRate_W = 0;   ///< mean total
-        double activation_W = 0, crossBridge_W = 0, recovery_W = 0, basal_W = 0;  ///< mean per term
+        double activation_W = 0;      ///< mean activation heat rate (W)
+        double crossBridge_W = 0;     ///< mean cross-bridge rate (W)
+        double recovery_W = 0;        ///< mean recovery rate (W)
+        double basal_W = 0;           ///< mean basal rate (W; 0 unless the task includes it)
         double musculotendonWork_J = 0;  ///< work done on the leg over the cycle
         double activeWork_J = 0;          ///< work of the active contractile element
         /// Mean rate of the established energetics model the task was built with (NaN if none).
@@ -171,30 +174,37 @@ public:
         std::vector<double> excitation;            ///< time series (0..1)
         std::vector<double> tendonForce_N;         ///< time series
         std::vector<double> fascicleLength_norm;   ///< time series (L / L0)
-        /// The fibre states other energetics models read (time series): the active state
-        /// sum_i Fpcsa_i R_i Af_i (0..1), the fascicle velocity (L0/s, negative shortening), the
-        /// fibre force F_CE and its active part (N), and the PCSA-weighted force-length factor
-        /// sum_i Fpcsa_i FL_i(L).
-        std::vector<double> activation, fascicleVelocity_L0_per_s, fiberForce_N, activeForce_N,
-            forceLengthMultiplier;
+        // The fibre states other energetics models read (time series):
+        std::vector<double> activation;                 ///< active state sum_i Fpcsa_i R_i Af_i (0..1)
+        std::vector<double> fascicleVelocity_L0_per_s;  ///< fascicle velocity (L0/s, negative shortening)
+        std::vector<double> fiberForce_N;               ///< fibre force F_CE (N)
+        std::vector<double> activeForce_N;              ///< the active element's part of F_CE (N)
+        std::vector<double> forceLengthMultiplier;      ///< PCSA-weighted force-length factor sum_i Fpcsa_i FL_i(L)
     };
 
     struct Result {
-        std::vector<double> time_s, kneeAngle_deg, kneeSpeed_deg_s, targetAngle_deg;  ///< time series
-        std::vector<double> movementError_deg2s;  ///< per cycle
+        std::vector<double> time_s;               ///< sample times (s)
+        std::vector<double> kneeAngle_deg;        ///< the knee angle as the study counts it (deg, 180 = straight)
+        std::vector<double> kneeSpeed_deg_s;      ///< its rate (deg/s)
+        std::vector<double> targetAngle_deg;      ///< the target motion at the sample times (deg)
+        std::vector<double> movementError_deg2s;  ///< integral of (theta - theta_d)^2 per cycle (deg^2 s)
         double totalMovementError_deg2s = 0;      ///< over the whole bout (the study's cost term)
-        int averagingCycle = 0;
+        int averagingCycle = 0;                   ///< the cycle (from 0) whose means are reported
         double metabolicRate_W = 0;               ///< mean over the averaging cycle, all muscles
         /// The same for the established energetics model the task was built with (NaN if none).
         double establishedMetabolicRate_W = 0;
-        double activation_W = 0, crossBridge_W = 0, recovery_W = 0, basal_W = 0;
+        double activation_W = 0;                  ///< mean activation heat rate, all muscles (W)
+        double crossBridge_W = 0;                 ///< mean cross-bridge rate, all muscles (W)
+        double recovery_W = 0;                    ///< mean recovery rate, all muscles (W)
+        double basal_W = 0;                       ///< mean basal rate, all muscles (W; 0 unless included)
         std::vector<double> cycleMetabolicRate_W; ///< mean metabolic rate of every cycle
         double musculotendonWork_J = 0;           ///< all muscles, averaging cycle
-        double ergometerLoad_W = 0;               ///< the law's P_erg
+        double ergometerLoad_W = 0;               ///< the ergometer law's P_erg (W)
         double ergometerMeanPower_W = 0;          ///< absorbed, averaging cycle
-        /// Energy bookkeeping per cycle (J): muscle work on the leg, change of the leg's
-        /// kinetic + gravitational potential energy, and work absorbed by the ergometer.
-        std::vector<double> cycleMusculotendonWork_J, cycleMechanicalEnergyChange_J, cycleErgometerWork_J;
+        /// Energy bookkeeping per cycle (J).
+        std::vector<double> cycleMusculotendonWork_J;       ///< the muscles' work on the leg per cycle (J)
+        std::vector<double> cycleMechanicalEnergyChange_J;  ///< change of the leg's kinetic + gravitational energy per cycle (J)
+        std::vector<double> cycleErgometerWork_J;           ///< work absorbed by the ergometer per cycle (J)
         std::vector<MuscleResult> muscles;
         /// Integrator statistics.
         long numSteps = 0, numRhsEvaluations = 0, numJacobianEvaluations = 0, numRestarts = 0;

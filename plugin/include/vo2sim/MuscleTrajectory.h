@@ -22,9 +22,9 @@ struct MuscleTrajectory {
     std::vector<double> tendonLength;            ///< L_SE (L0T units)
     std::array<std::vector<double>, 2> activation;        ///< per-type active state (0..1)
     std::array<std::vector<double>, 2> recruitedFraction; ///< per-type recruited PCSA share
-    std::array<std::vector<double>, 2> activationRate;    ///< per-type E_a (W)
-    std::array<std::vector<double>, 2> crossBridgeRate;   ///< per-type E_xb (W)
-    std::array<std::vector<double>, 2> recoveryRate;      ///< per-type E_rec (W)
+    std::array<std::vector<double>, 2> activationRate;    ///< per-type activation heat rate E_a (W)
+    std::array<std::vector<double>, 2> crossBridgeRate;   ///< per-type cross-bridge rate E_xb (W)
+    std::array<std::vector<double>, 2> recoveryRate;      ///< per-type recovery rate E_rec (W)
     std::vector<double> activationRateTotal, crossBridgeRateTotal, recoveryRateTotal;  ///< (W)
     std::vector<double> basalRate;               ///< (W), 0 unless enabled
     std::vector<double> metabolicRate;           ///< total E (W)
@@ -33,7 +33,7 @@ struct MuscleTrajectory {
     // Time integrals from t = 0, integrated with the state (not from the samples).
     std::vector<double> metabolicEnergy;         ///< (J)
     std::vector<double> activationEnergy, crossBridgeEnergy, recoveryEnergy, basalEnergy;  ///< (J)
-    std::array<std::vector<double>, 2> initialEnergy;  ///< per-type activation + cross-bridge (J)
+    std::array<std::vector<double>, 2> initialEnergy;  ///< per-type activation + cross-bridge energy (J)
     std::vector<double> mechanicalWork;          ///< net work of the contractile element (J)
     std::vector<double> positiveWork;            ///< integral of max(P, 0) (J)
     std::vector<double> heat;                    ///< (J)
