@@ -75,28 +75,26 @@ void bindSettings(py::module_& m) {
                            "docs/knee_task.md). Fields refuse values of the wrong kind; validate() checks the ranges, "
                            "as every simulation does.");
     c.def(py::init<>());
-    defNumber(c, "load_W", &Settings::load_W, "ergometer load P_erg (W), the mean power of the ergometer law");
-    defInteger(c, "num_cycles", &Settings::numCycles, "cycles simulated from rest");
-    defInteger(c, "averaging_cycle", &Settings::averagingCycle, "cycle (0-based) whose mean rates are reported; -1: the last");
+    defNumber(c, "load_W", &Settings::load_W, VO2SIM_DOC(KneeExtensionTask::Settings, load_W));
+    defInteger(c, "num_cycles", &Settings::numCycles, VO2SIM_DOC(KneeExtensionTask::Settings, numCycles));
+    defInteger(c, "averaging_cycle", &Settings::averagingCycle, VO2SIM_DOC(KneeExtensionTask::Settings, averagingCycle));
     defChoice(c, "integrator", &Settings::integrator, &KneeExtensionTask::parseIntegrator,
               &KneeExtensionTask::getIntegratorName, "cvode | cpodes | rkmerson");
-    defNumber(c, "relative_tolerance", &Settings::relativeTolerance, "CVODE's relative tolerance");
+    defNumber(c, "relative_tolerance", &Settings::relativeTolerance, VO2SIM_DOC(KneeExtensionTask::Settings, relativeTolerance));
     defNumber(c, "absolute_tolerance", &Settings::absoluteTolerance,
               "CVODE's absolute tolerance, a fraction of each state's typical magnitude");
-    defNumber(c, "accuracy", &Settings::accuracy, "accuracy of Simbody's integrators (cpodes, rkmerson)");
-    defNumber(c, "max_step_s", &Settings::maxStep_s, "largest step (s); 0: no limit");
-    defInteger(c, "max_steps_per_segment", &Settings::maxStepsPerSegment, "internal steps allowed between two stops");
-    defNumber(c, "fascicle_velocity_tolerance_factor", &Settings::fascicleVelocityToleranceFactor,
-              "CVODE's relative tolerance on the fascicle velocities, as a multiple of relative_tolerance");
-    defNumber(c, "restart_step_s", &Settings::restartStep_s, "CVODE's first step after every stop (s)");
+    defNumber(c, "accuracy", &Settings::accuracy, VO2SIM_DOC(KneeExtensionTask::Settings, accuracy));
+    defNumber(c, "max_step_s", &Settings::maxStep_s, VO2SIM_DOC(KneeExtensionTask::Settings, maxStep_s));
+    defInteger(c, "max_steps_per_segment", &Settings::maxStepsPerSegment, VO2SIM_DOC(KneeExtensionTask::Settings, maxStepsPerSegment));
+    defNumber(c, "fascicle_velocity_tolerance_factor", &Settings::fascicleVelocityToleranceFactor, VO2SIM_DOC(KneeExtensionTask::Settings, fascicleVelocityToleranceFactor));
+    defNumber(c, "restart_step_s", &Settings::restartStep_s, VO2SIM_DOC(KneeExtensionTask::Settings, restartStep_s));
     defChoice(c, "right_hand_side", &Settings::rightHandSide, &KneeExtensionTask::parseRightHandSide,
               &KneeExtensionTask::getRightHandSideName, "CVODE's right-hand side: compiled | simbody");
     defChoice(c, "effective_excitation", &Settings::effectiveExcitation, &KneeExtensionTask::parseEffectiveExcitation,
               &KneeExtensionTask::getEffectiveExcitationName,
               "the lumped muscles' U_eff: exact (closed form between stops) | integrated");
-    defFlag(c, "locate_rise_fall_switches", &Settings::locateRiseFallSwitches,
-            "hold each unit's rise/fall branch and stop where f_int and f_eff cross");
-    defNumber(c, "output_interval_s", &Settings::outputInterval_s, "sampling interval of the time series (s); 0: none");
+    defFlag(c, "locate_rise_fall_switches", &Settings::locateRiseFallSwitches, VO2SIM_DOC(KneeExtensionTask::Settings, locateRiseFallSwitches));
+    defNumber(c, "output_interval_s", &Settings::outputInterval_s, VO2SIM_DOC(KneeExtensionTask::Settings, outputInterval_s));
     c.def("validate", [](const Settings& s) { KneeExtensionTask::validateSettings(s); },
           "raise InvalidParameterError naming the first setting out of its range");
     // Every field, from the bound properties themselves (the list above is the only one).

@@ -13,7 +13,7 @@ HEADERS = " ".join(" ".join(p.read_text().replace("///<", " ").replace("///", " 
 COMPUTED = {("MuscleTrajectory", "solver_stats"), ("MuscleOutputs", "slow"), ("MuscleOutputs", "fast"),
             ("TaskResult", "per_muscle"), ("TaskResult", "integrator_statistics"), ("TaskResult", "acceptable")}
 CLASSES = (_core.MuscleTrajectory, _core.MuscleOutputs, _core.FiberTypeOutputs, _core.MuscleTaskResult,
-           _core.TaskResult)
+           _core.TaskResult, _core.MuscleParameters)
 
 
 @pytest.mark.parametrize("cls", CLASSES, ids=lambda c: c.__name__)
