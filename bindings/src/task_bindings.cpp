@@ -75,39 +75,54 @@ void bindSettings(py::module_& m) {
                            "docs/knee_task.md). Fields refuse values of the wrong kind; validate() checks the ranges, "
                            "as every simulation does.");
     c.def(py::init<>());
-    defNumber(c, "load_W", &Settings::load_W, "ergometer load P_erg (W), the mean power of the ergometer law");
-    defInteger(c, "num_cycles", &Settings::numCycles, "cycles simulated from rest");
-    defInteger(c, "averaging_cycle", &Settings::averagingCycle, "cycle (0-based) whose mean rates are reported; -1: the last");
+    defNumber(c, "load_W", &Settings::load_W, VO2SIM_DOC(KneeExtensionTask::Settings, load_W));
+    defInteger(c, "num_cycles", &Settings::numCycles, VO2SIM_DOC(KneeExtensionTask::Settings, numCycles));
+    defInteger(c, "averaging_cycle", &Settings::averagingCycle, VO2SIM_DOC(KneeExtensionTask::Settings, averagingCycle));
     defChoice(c, "integrator", &Settings::integrator, &KneeExtensionTask::parseIntegrator,
               &KneeExtensionTask::getIntegratorName, "cvode | cpodes | rkmerson");
-    defNumber(c, "relative_tolerance", &Settings::relativeTolerance, "CVODE's relative tolerance");
+    defNumber(c, "relative_tolerance", &Settings::relativeTolerance, VO2SIM_DOC(KneeExtensionTask::Settings, relativeTolerance));
     defNumber(c, "absolute_tolerance", &Settings::absoluteTolerance,
               "CVODE's absolute tolerance, a fraction of each state's typical magnitude");
-    defNumber(c, "accuracy", &Settings::accuracy, "accuracy of Simbody's integrators (cpodes, rkmerson)");
-    defNumber(c, "max_step_s", &Settings::maxStep_s, "largest step (s); 0: no limit");
-    defInteger(c, "max_steps_per_segment", &Settings::maxStepsPerSegment, "internal steps allowed between two stops");
-    defNumber(c, "fascicle_velocity_tolerance_factor", &Settings::fascicleVelocityToleranceFactor,
-              "CVODE's relative tolerance on the fascicle velocities, as a multiple of relative_tolerance");
-    defNumber(c, "restart_step_s", &Settings::restartStep_s, "CVODE's first step after every stop (s)");
+    defNumber(c, "accuracy", &Settings::accuracy, VO2SIM_DOC(KneeExtensionTask::Settings, accuracy));
+    defNumber(c, "max_step_s", &Settings::maxStep_s, VO2SIM_DOC(KneeExtensionTask::Settings, maxStep_s));
+    defInteger(c, "max_steps_per_segment", &Settings::maxStepsPerSegment, VO2SIM_DOC(KneeExtensionTask::Settings, maxStepsPerSegment));
+    defNumber(c, "fascicle_velocity_tolerance_factor", &Settings::fascicleVelocityToleranceFactor, VO2SIM_DOC(KneeExtensionTask::Settings, fascicleVelocityToleranceFactor));
+    defNumber(c, "restart_step_s", &Settings::restartStep_s, VO2SIM_DOC(KneeExtensionTask::Settings, restartStep_s));
     defChoice(c, "right_hand_side", &Settings::rightHandSide, &KneeExtensionTask::parseRightHandSide,
               &KneeExtensionTask::getRightHandSideName, "CVODE's right-hand side: compiled | simbody");
     defChoice(c, "effective_excitation", &Settings::effectiveExcitation, &KneeExtensionTask::parseEffectiveExcitation,
               &KneeExtensionTask::getEffectiveExcitationName,
               "the lumped muscles' U_eff: exact (closed form between stops) | integrated");
-    defFlag(c, "locate_rise_fall_switches", &Settings::locateRiseFallSwitches,
-            "hold each unit's rise/fall branch and stop where f_int and f_eff cross");
-    defNumber(c, "output_interval_s", &Settings::outputInterval_s, "sampling interval of the time series (s); 0: none");
+    defFlag(c, "locate_rise_fall_switches", &Settings::locateRiseFallSwitches, VO2SIM_DOC(KneeExtensionTask::Settings, locateRiseFallSwitches));
+    defNumber(c, "output_interval_s", &Settings::outputInterval_s, VO2SIM_DOC(KneeExtensionTask::Settings, outputInterval_s));
     c.def("validate", [](const Settings& s) { KneeExtensionTask::validateSettings(s); },
           "raise InvalidParameterError naming the first setting out of its range");
-    c.def("__repr__", [](const py::object& self) {
-        std::string out = "KneeTaskSettings(";
-        bool first = true;
+    // Every field, from the bound properties themselves (the list above is the only one).
+    auto asDict = [](const py::object& self) {
+        py::dict d;
         const py::object property = py::module_::import("builtins").attr("property");
         for (const auto& item : py::type::of(self).attr("__dict__").attr("items")()) {
             const py::tuple kv = py::reinterpret_borrow<py::tuple>(item);
-            if (!py::isinstance(kv[1], property)) continue;
-            const std::string key = kv[0].cast<std::string>();
-            out += (first ? "" : ", ") + key + "=" + reprOf(self.attr(key.c_str()));
+            if (py::isinstance(kv[1], property)) d[kv[0]] = self.attr(kv[0]);
+        }
+        return d;
+    };
+    c.def("as_dict", asDict, "{setting: value}, in the order above");
+    c.def("__eq__", [asDict](const py::object& self, const py::object& other) {
+        return py::isinstance<Settings>(other) && asDict(self).equal(asDict(other));
+    });
+    // Sent to Dask workers by value (their transport); vo2sim never reads a pickle from a file.
+    c.def(py::pickle([asDict](const py::object& self) { return asDict(self); },
+                     [](const py::dict& d) {
+                         py::object s = py::cast(Settings());
+                         for (const auto& kv : d) py::setattr(s, kv.first, kv.second);
+                         return s.cast<Settings>();
+                     }));
+    c.def("__repr__", [asDict](const py::object& self) {
+        std::string out = "KneeTaskSettings(";
+        bool first = true;
+        for (const auto& kv : asDict(self)) {
+            out += (first ? "" : ", ") + kv.first.cast<std::string>() + "=" + reprOf(py::reinterpret_borrow<py::object>(kv.second));
             first = false;
         }
         return out + ")";
@@ -133,52 +148,53 @@ void bindResults(py::module_& m) {
     py::class_<MuscleResult> mr(m, "MuscleTaskResult",
                                 "One muscle's part of a knee-task simulation (over the averaging cycle unless said "
                                 "otherwise; time series at the output interval)");
-    mr.def_readonly("code", &MuscleResult::code)
-        .def_readonly("metabolic_rate_W", &MuscleResult::metabolicRate_W, "mean total")
-        .def_readonly("activation_W", &MuscleResult::activation_W)
-        .def_readonly("cross_bridge_W", &MuscleResult::crossBridge_W)
-        .def_readonly("recovery_W", &MuscleResult::recovery_W)
-        .def_readonly("basal_W", &MuscleResult::basal_W)
-        .def_readonly("musculotendon_work_J", &MuscleResult::musculotendonWork_J, "work done on the leg over the cycle")
-        .def_readonly("active_work_J", &MuscleResult::activeWork_J, "work of the active contractile element")
-        .def_readonly("established_metabolic_rate_W", &MuscleResult::establishedMetabolicRate_W,
-                      "the task's established energetics model (NaN if none)");
-    defSeries(mr, "excitation", &MuscleResult::excitation, "time series, 0..1");
-    defSeries(mr, "tendon_force_N", &MuscleResult::tendonForce_N, "time series");
-    defSeries(mr, "fascicle_length_norm", &MuscleResult::fascicleLength_norm, "L / L0");
-    defSeries(mr, "activation", &MuscleResult::activation, "active state sum_i Fpcsa_i R_i Af_i, 0..1");
-    defSeries(mr, "fascicle_velocity_L0_per_s", &MuscleResult::fascicleVelocity_L0_per_s, "negative shortening");
-    defSeries(mr, "fiber_force_N", &MuscleResult::fiberForce_N, "F_CE");
-    defSeries(mr, "active_force_N", &MuscleResult::activeForce_N, "the active element's part of F_CE");
-    defSeries(mr, "force_length_multiplier", &MuscleResult::forceLengthMultiplier, "PCSA-weighted FL(L)");
+    mr.def_readonly("code", &MuscleResult::code, VO2SIM_DOC(KneeExtensionTask::MuscleResult, code))
+        .def_readonly("metabolic_rate_W", &MuscleResult::metabolicRate_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, metabolicRate_W))
+        .def_readonly("activation_W", &MuscleResult::activation_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activation_W))
+        .def_readonly("cross_bridge_W", &MuscleResult::crossBridge_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, crossBridge_W))
+        .def_readonly("recovery_W", &MuscleResult::recovery_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, recovery_W))
+        .def_readonly("basal_W", &MuscleResult::basal_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, basal_W))
+        .def_readonly("musculotendon_work_J", &MuscleResult::musculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::MuscleResult, musculotendonWork_J))
+        .def_readonly("active_work_J", &MuscleResult::activeWork_J, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activeWork_J))
+        .def_readonly("established_metabolic_rate_W", &MuscleResult::establishedMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, establishedMetabolicRate_W));
+    defSeries(mr, "excitation", &MuscleResult::excitation, VO2SIM_DOC(KneeExtensionTask::MuscleResult, excitation));
+    defSeries(mr, "tendon_force_N", &MuscleResult::tendonForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, tendonForce_N));
+    defSeries(mr, "fascicle_length_norm", &MuscleResult::fascicleLength_norm, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fascicleLength_norm));
+    defSeries(mr, "activation", &MuscleResult::activation, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activation));
+    defSeries(mr, "fascicle_velocity_L0_per_s", &MuscleResult::fascicleVelocity_L0_per_s, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fascicleVelocity_L0_per_s));
+    defSeries(mr, "fiber_force_N", &MuscleResult::fiberForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fiberForce_N));
+    defSeries(mr, "active_force_N", &MuscleResult::activeForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activeForce_N));
+    defSeries(mr, "force_length_multiplier", &MuscleResult::forceLengthMultiplier, VO2SIM_DOC(KneeExtensionTask::MuscleResult, forceLengthMultiplier));
     mr.def("__repr__", [](const MuscleResult& r) {
         return "MuscleTaskResult(" + r.code + ", metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ")";
     });
+    // What `vo2sim simulate --json` reports of each muscle (vo2sim.task.summary; docs/cli.md):
+    // named here, beside the fields, once.
+    mr.attr("summary_fields") = py::make_tuple("metabolic_rate_W", "activation_W", "cross_bridge_W", "recovery_W",
+                                               "musculotendon_work_J", "active_work_J");
+    mr.attr("summary_series") = py::make_tuple("excitation", "tendon_force_N", "fascicle_length_norm");
 
     py::class_<Result> res(m, "TaskResult", "One simulation of the knee task. Angles follow the study (deg, 180 = straight).");
-    defSeries(res, "time_s", &Result::time_s, "sample times");
-    defSeries(res, "knee_angle_deg", &Result::kneeAngle_deg, "study knee angle");
-    defSeries(res, "knee_speed_deg_s", &Result::kneeSpeed_deg_s, "its rate");
-    defSeries(res, "target_angle_deg", &Result::targetAngle_deg, "the target sinusoid");
-    defSeries(res, "movement_error_deg2s_per_cycle", &Result::movementError_deg2s, "integral of (theta - theta_d)^2 per cycle");
-    res.def_readonly("total_movement_error_deg2s", &Result::totalMovementError_deg2s, "over the whole bout (the study's cost term)")
-        .def_readonly("averaging_cycle", &Result::averagingCycle)
-        .def_readonly("metabolic_rate_W", &Result::metabolicRate_W, "mean over the averaging cycle, all muscles")
-        .def_readonly("established_metabolic_rate_W", &Result::establishedMetabolicRate_W,
-                      "the same, the task's established model (NaN if none)")
-        .def_readonly("activation_W", &Result::activation_W)
-        .def_readonly("cross_bridge_W", &Result::crossBridge_W)
-        .def_readonly("recovery_W", &Result::recovery_W)
-        .def_readonly("basal_W", &Result::basal_W);
-    defSeries(res, "cycle_metabolic_rate_W", &Result::cycleMetabolicRate_W, "mean metabolic rate of every cycle");
-    res.def_readonly("musculotendon_work_J", &Result::musculotendonWork_J, "all muscles, averaging cycle")
-        .def_readonly("ergometer_load_W", &Result::ergometerLoad_W, "P of the ergometer law")
-        .def_readonly("ergometer_mean_power_W", &Result::ergometerMeanPower_W,
-                      "absorbed on the simulated motion, averaging cycle");
-    defSeries(res, "cycle_musculotendon_work_J", &Result::cycleMusculotendonWork_J, "muscle work on the leg per cycle");
-    defSeries(res, "cycle_mechanical_energy_change_J", &Result::cycleMechanicalEnergyChange_J,
-              "change of the leg's kinetic + potential energy per cycle");
-    defSeries(res, "cycle_ergometer_work_J", &Result::cycleErgometerWork_J, "work absorbed by the ergometer per cycle");
+    defSeries(res, "time_s", &Result::time_s, VO2SIM_DOC(KneeExtensionTask::Result, time_s));
+    defSeries(res, "knee_angle_deg", &Result::kneeAngle_deg, VO2SIM_DOC(KneeExtensionTask::Result, kneeAngle_deg));
+    defSeries(res, "knee_speed_deg_s", &Result::kneeSpeed_deg_s, VO2SIM_DOC(KneeExtensionTask::Result, kneeSpeed_deg_s));
+    defSeries(res, "target_angle_deg", &Result::targetAngle_deg, VO2SIM_DOC(KneeExtensionTask::Result, targetAngle_deg));
+    defSeries(res, "movement_error_deg2s_per_cycle", &Result::movementError_deg2s, VO2SIM_DOC(KneeExtensionTask::Result, movementError_deg2s));
+    res.def_readonly("total_movement_error_deg2s", &Result::totalMovementError_deg2s, VO2SIM_DOC(KneeExtensionTask::Result, totalMovementError_deg2s))
+        .def_readonly("averaging_cycle", &Result::averagingCycle, VO2SIM_DOC(KneeExtensionTask::Result, averagingCycle))
+        .def_readonly("metabolic_rate_W", &Result::metabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, metabolicRate_W))
+        .def_readonly("established_metabolic_rate_W", &Result::establishedMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, establishedMetabolicRate_W))
+        .def_readonly("activation_W", &Result::activation_W, VO2SIM_DOC(KneeExtensionTask::Result, activation_W))
+        .def_readonly("cross_bridge_W", &Result::crossBridge_W, VO2SIM_DOC(KneeExtensionTask::Result, crossBridge_W))
+        .def_readonly("recovery_W", &Result::recovery_W, VO2SIM_DOC(KneeExtensionTask::Result, recovery_W))
+        .def_readonly("basal_W", &Result::basal_W, VO2SIM_DOC(KneeExtensionTask::Result, basal_W));
+    defSeries(res, "cycle_metabolic_rate_W", &Result::cycleMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, cycleMetabolicRate_W));
+    res.def_readonly("musculotendon_work_J", &Result::musculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::Result, musculotendonWork_J))
+        .def_readonly("ergometer_load_W", &Result::ergometerLoad_W, VO2SIM_DOC(KneeExtensionTask::Result, ergometerLoad_W))
+        .def_readonly("ergometer_mean_power_W", &Result::ergometerMeanPower_W, VO2SIM_DOC(KneeExtensionTask::Result, ergometerMeanPower_W));
+    defSeries(res, "cycle_musculotendon_work_J", &Result::cycleMusculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleMusculotendonWork_J));
+    defSeries(res, "cycle_mechanical_energy_change_J", &Result::cycleMechanicalEnergyChange_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleMechanicalEnergyChange_J));
+    defSeries(res, "cycle_ergometer_work_J", &Result::cycleErgometerWork_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleErgometerWork_J));
     res.def_property_readonly("per_muscle", [](const py::object& self) {
         const Result& r = self.cast<const Result&>();
         py::dict d;
@@ -193,6 +209,16 @@ void bindResults(py::module_& m) {
     }, "steps, right-hand sides, Jacobians, restarts and the muscles whose U_eff was imposed");
     res.def_property_readonly("acceptable", &Result::isAcceptable,
                               "the study's criterion on the averaging cycle: movement error <= 5 deg^2 s");
+    // What `vo2sim simulate --json` reports (vo2sim.task.summary; docs/cli.md), named beside the
+    // fields, once: the scalars and per-cycle values, the cycles' energy balance (its keys without
+    // "cycle_" and "_J") and the time series.
+    res.attr("summary_fields") = py::make_tuple(
+        "movement_error_deg2s_per_cycle", "total_movement_error_deg2s", "averaging_cycle", "metabolic_rate_W",
+        "activation_W", "cross_bridge_W", "recovery_W", "basal_W", "cycle_metabolic_rate_W", "musculotendon_work_J",
+        "ergometer_load_W", "ergometer_mean_power_W", "integrator_statistics");
+    res.attr("energy_balance_fields") = py::make_tuple("cycle_musculotendon_work_J", "cycle_mechanical_energy_change_J",
+                                                       "cycle_ergometer_work_J");
+    res.attr("summary_series") = py::make_tuple("time_s", "knee_angle_deg", "knee_speed_deg_s", "target_angle_deg");
     res.def("__repr__", [](const Result& r) {
         return "TaskResult(metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ", movement error " +
                (r.movementError_deg2s.empty() ? std::string("none") : std::to_string(r.movementError_deg2s.back())) +
