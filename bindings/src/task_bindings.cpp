@@ -165,6 +165,8 @@ void bindResults(py::module_& m) {
     defSeries(mr, "fiber_force_N", &MuscleResult::fiberForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fiberForce_N));
     defSeries(mr, "active_force_N", &MuscleResult::activeForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activeForce_N));
     defSeries(mr, "force_length_multiplier", &MuscleResult::forceLengthMultiplier, VO2SIM_DOC(KneeExtensionTask::MuscleResult, forceLengthMultiplier));
+    defSeries(mr, "instantaneous_metabolic_rate_W", &MuscleResult::instantaneousMetabolicRate_W,
+              VO2SIM_DOC(KneeExtensionTask::MuscleResult, instantaneousMetabolicRate_W));
     mr.def("__repr__", [](const MuscleResult& r) {
         return "MuscleTaskResult(" + r.code + ", metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ")";
     });

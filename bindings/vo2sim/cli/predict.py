@@ -73,6 +73,9 @@ def cmd_predict(a):
     if not a.no_report:  # the pipeline returns, the command writes
         from ..reports.report import write_report
         write_report(doc, out, spec.build_task())
+    if not a.no_opensim_files:
+        from ..reports.opensim_files import write_opensim_files
+        write_opensim_files(doc, out, spec.build_task())
     summary = [{k: l[k] for k in ("load_W", "metabolic_rate_W", "vo2_pulmonary_rise_L_min", "vo2_knee_extensors_L_min",
                                   "acceptable")} for l in doc["loads"]]
     if a.json:
@@ -88,6 +91,9 @@ def cmd_predict(a):
         print(f"results: {os.path.abspath(os.path.join(out, 'results.json'))}")
         if not a.no_report:
             print(f"report:  {os.path.abspath(os.path.join(out, 'report.html'))}")
+        if not a.no_opensim_files:
+            print(f"OpenSim: {os.path.abspath(os.path.join(out, 'opensim'))} (each load's motion .mot, controls, "
+                  f"tendon forces and metabolic rates .sto)")
     if baseline is not None:
         ok, lines = compare_results(doc, baseline)
         print("\n".join(lines), file=sys.stderr if a.json else sys.stdout)
@@ -312,6 +318,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--compare", default=None, metavar="BASELINE.json",
                    help="compare with a baseline results.json; exit 1 beyond the tolerances (default: no comparison)")
     p.add_argument("--no-report", action="store_true", help="do not write report.html")
+    p.add_argument("--no-opensim-files", action="store_true",
+                   help="do not write OUT/opensim/: each load's predicted motion (.mot) and its muscles' excitations, "
+                        "tendon forces and metabolic rates (.sto), files OpenSim opens")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--json", action="store_true",
                    help="print the results' path and the per-load predictions as JSON (docs/cli.md)")

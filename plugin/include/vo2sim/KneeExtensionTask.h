@@ -180,6 +180,8 @@ public:
         std::vector<double> fiberForce_N;               ///< fibre force F_CE (N)
         std::vector<double> activeForce_N;              ///< the active element's part of F_CE (N)
         std::vector<double> forceLengthMultiplier;      ///< PCSA-weighted force-length factor sum_i Fpcsa_i FL_i(L)
+        /// metabolic rate at the sample times (W); its mean over the averaging cycle is metabolicRate_W
+        std::vector<double> instantaneousMetabolicRate_W;
     };
 
     struct Result {

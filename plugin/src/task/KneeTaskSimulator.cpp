@@ -117,6 +117,7 @@ void KneeExtensionTask::Simulator::sample(const State& s, Result& r) const {
         out.fiberForce_N.push_back(mr.outputs.fiberForce);
         out.activeForce_N.push_back(mr.outputs.activeForce);
         out.forceLengthMultiplier.push_back(mu.calcForceLengthFactor(mr.outputs.fascicleLength));
+        out.instantaneousMetabolicRate_W.push_back(mr.outputs.metabolicRate);
     }
 }
 
