@@ -13,7 +13,7 @@ import pytest
 
 import knee_osim
 import vo2sim
-from conftest import data_json, require_opensim, run_cli
+from conftest import data_json, require_opensim, run_cli, run_cli_in_process
 from predict_helpers import TINY_CLI
 from vo2sim.reports.opensim_files import SAMPLE_INTERVAL_S, opensim_tables, write_storage
 
@@ -111,3 +111,35 @@ def test_a_table_with_a_value_that_is_not_finite_is_refused_before_it_is_written
     with pytest.raises(ValueError, match="not finite"):
         write_storage(str(path), "bad", [0.0, 0.01], {"a": [1.0, float("nan")]}, in_degrees=False)
     assert not path.exists()
+
+
+def _read_storage(path):
+    """A storage file read independently of vo2sim's writer: {label: column} after endheader."""
+    lines = path.read_text().splitlines()
+    k = lines.index("endheader")
+    labels = lines[k + 1].split("\t")
+    rows = np.array([[float(v) for v in line.split("\t")] for line in lines[k + 2:]])
+    return dict(zip(labels, rows.T))
+
+
+def test_simulate_writes_the_same_files_for_one_excitation_set(tmp_path):
+    """vo2sim simulate --opensim-dir writes the four files of its own simulation: the motion's knee
+    column is the JSON summary's knee angle in OpenSim's convention (study angle - 180 deg), the
+    controls are the summary's excitations; a bad folder or no time series is refused before the
+    simulation, and nothing is written."""
+    out = tmp_path / "osim"
+    r = run_cli_in_process("simulate", "--zero", "--cycles", "1", "--json", "--opensim-dir", out)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert sorted(p.name for p in out.iterdir()) == [f"simulation_0W_{k}" for k in (
+        "controls.sto", "metabolic_rates.sto", "motion.mot", "tendon_forces.sto")]
+    motion, controls = _read_storage(out / "simulation_0W_motion.mot"), _read_storage(out / "simulation_0W_controls.sto")
+    np.testing.assert_allclose(motion["knee_angle_r"], np.asarray(summary["knee_angle_deg"]) - 180.0, atol=1e-12)
+    np.testing.assert_array_equal(motion["time"], summary["time_s"])
+    np.testing.assert_array_equal(controls["vas_lat_r"], summary["per_muscle"]["VL"]["excitation"])
+    (tmp_path / "file").write_text("x")
+    for args, named in ((["--opensim-dir", tmp_path / "file"], "exists and is not a directory"),
+                        (["--opensim-dir", tmp_path / "new", "--output-interval-s", "0"], "need time series")):
+        bad = run_cli_in_process("simulate", "--zero", "--cycles", "1", *args)
+        assert bad.returncode == 2 and named in bad.stderr, bad.stderr
+    assert not (tmp_path / "new").exists()

@@ -50,21 +50,21 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
-def check_out_dir(out: str) -> None:
+def check_out_dir(out: str, option: str = "--out") -> None:
     """An --out directory that exists, or whose parent does, and can be written in: checked
     before any work, so that a bad --out leaves nothing behind. Tried with a temporary file
     (removed at once): permissions alone do not tell for root or a read-only file system."""
     parent = os.path.dirname(os.path.abspath(out)) or "."
     if os.path.exists(out) and not os.path.isdir(out):
-        raise CliError(f"--out {out}: exists and is not a directory")
+        raise CliError(f"{option} {out}: exists and is not a directory")
     target = out if os.path.isdir(out) else parent
     if not os.path.isdir(target):
-        raise CliError(f"--out {out}: directory {parent} does not exist")
+        raise CliError(f"{option} {out}: directory {parent} does not exist")
     try:
         with tempfile.TemporaryFile(dir=target):
             pass
     except OSError as e:
-        raise CliError(f"--out {out}: cannot write in {target}: {e.strerror or e}") from None
+        raise CliError(f"{option} {out}: cannot write in {target}: {e.strerror or e}") from None
 
 
 def dumps(obj: Any) -> str:

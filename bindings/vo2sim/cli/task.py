@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import _core
 from ..study import ERROR_LIMIT_DEG2S
-from .common import HelpFormatter, dumps, write_atomically
+from .common import CliError, HelpFormatter, check_out_dir, dumps, write_atomically
 
 
 def _add_task_options(p) -> None:
@@ -57,10 +57,18 @@ def cmd_simulate(a):
         p = np.zeros(task.num_parameters)
     else:
         p = task.load_parameters(a.params)
+    if a.opensim_dir:  # checked before the simulation, so that a bad folder costs nothing
+        if not a.output_interval_s > 0:
+            raise CliError(f"--opensim-dir {a.opensim_dir}: the files need time series: give --output-interval-s > 0 "
+                           f"(not {a.output_interval_s:g})")
+        check_out_dir(a.opensim_dir, "--opensim-dir")
     r = task.simulate(p, output_interval_s=a.output_interval_s, **_settings(a))
     summary = task_summary(r, include_series=not a.no_series)
     if a.out:
         write_atomically(a.out, (dumps(summary) + "\n").encode())
+    if a.opensim_dir:
+        from ..reports.opensim_files import tables_of_result, write_tables
+        write_tables(a.opensim_dir, f"simulation_{r.ergometer_load_W:g}W", tables_of_result(task, r))
     if a.json:
         print(dumps(summary))
         return
@@ -142,6 +150,9 @@ def add_parsers(sub) -> None:
     p.add_argument("--output-interval-s", type=float, default=0.01, help="sampling interval of the time series (s)")
     p.add_argument("--no-series", action="store_true", help="summaries only, no time series in the JSON")
     p.add_argument("--out", metavar="FILE.json", help="also write the JSON summary to FILE (default: not written)")
+    p.add_argument("--opensim-dir", metavar="DIR",
+                   help="also write the motion (.mot) and the muscles' excitations, tendon forces and metabolic rates "
+                        "(.sto) in DIR, files OpenSim opens (docs/cli.md; default: not written)")
     p.add_argument("--json", action="store_true", help="print the JSON summary (docs/cli.md) instead of the table")
     p.set_defaults(func=cmd_simulate)
 

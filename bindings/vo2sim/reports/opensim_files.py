@@ -27,7 +27,8 @@ import numpy as np
 from ..files import write_text_atomically
 from ..leg import to_knee_angle_rad
 
-__all__ = ["SAMPLE_INTERVAL_S", "opensim_tables", "write_opensim_files", "write_storage"]
+__all__ = ["SAMPLE_INTERVAL_S", "opensim_tables", "tables_of_result", "write_opensim_files", "write_storage",
+           "write_tables"]
 
 #: Sampling interval of the files (s): 100 samples per 1 s cycle, as the results' series.
 SAMPLE_INTERVAL_S = 0.01
@@ -52,7 +53,14 @@ def opensim_tables(task, parameters, load_W: float, num_cycles: int,
     """The four tables of one winner: {file kind: {"time": ..., "columns": {label: values},
     "in_degrees": bool}}, from its simulation at the winner tolerance."""
     from ..predict.documents import simulate_winner
-    r = simulate_winner(task, parameters, load_W, num_cycles, output_interval_s=sample_interval_s)
+    return tables_of_result(task, simulate_winner(task, parameters, load_W, num_cycles,
+                                                  output_interval_s=sample_interval_s))
+
+
+def tables_of_result(task, r) -> Dict[str, dict]:
+    """The four tables of a TaskResult with time series (`task`'s simulation)."""
+    if len(r.time_s) < 2:
+        raise ValueError("OpenSim files: the simulation kept no time series (output_interval_s = 0)")
     model = task.model
     names = {code: model.muscle(code)["osim_name"] or code for code in task.muscle_codes}
     knee = np.degrees(to_knee_angle_rad(r.knee_angle_deg))
@@ -72,19 +80,21 @@ def opensim_tables(task, parameters, load_W: float, num_cycles: int,
     }
 
 
+def write_tables(folder: str, stem: str, tables: Dict[str, dict]) -> List[str]:
+    """The four tables as folder/<stem>_<kind>.mot or .sto (atomically); their paths."""
+    os.makedirs(folder, exist_ok=True)
+    return [write_storage(os.path.join(folder, f"{stem}_{kind}{'.mot' if kind == 'motion' else '.sto'}"),
+                          f"vo2sim {stem} {kind}", t["time"], t["columns"], t["in_degrees"])
+            for kind, t in tables.items()]
+
+
 def write_opensim_files(doc: dict, out_dir: str, task=None) -> List[str]:
     """Every load's four files under out_dir/opensim/ (atomically); their paths. ``task``:
     the KneeTask of the document's run (default: vo2sim.predict.documents.task_for_results)."""
     from ..predict.documents import task_for_results
     task = task if task is not None else task_for_results(doc)
-    folder = os.path.join(out_dir, "opensim")
-    os.makedirs(folder, exist_ok=True)
     paths = []
     for load in doc["loads"]:
-        stem = f"load_{load['load_W']:g}W"
         tables = opensim_tables(task, load["parameters"], load["load_W"], doc["settings"]["num_cycles"])
-        for kind, t in tables.items():
-            ext = ".mot" if kind == "motion" else ".sto"
-            paths.append(write_storage(os.path.join(folder, f"{stem}_{kind}{ext}"), f"vo2sim {stem} {kind}",
-                                       t["time"], t["columns"], t["in_degrees"]))
+        paths += write_tables(os.path.join(out_dir, "opensim"), f"load_{load['load_W']:g}W", tables)
     return paths
