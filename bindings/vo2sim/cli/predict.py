@@ -59,6 +59,15 @@ def cmd_predict(a):
     from ..evaluate import TaskSpec
     from ..predict import PRESETS, check_baseline, compare_results, predict
     s = dataclasses.replace(PRESETS[a.preset], **settings_overrides(a))
+    model = a.model
+    if a.task is not None:  # the task's model and loads; --loads still chooses among loads
+        from ..taskfile import read_task
+        if a.model is not None:
+            raise CliError(f"--task {a.task} and --model {a.model}: give one (a task file names its model)")
+        task = read_task(a.task)
+        model = task.model
+        if a.loads is None:
+            s = dataclasses.replace(s, loads_W=task.loads_W)
     s.validate()
     baseline = None
     if a.compare:
@@ -67,7 +76,7 @@ def cmd_predict(a):
         check_baseline(baseline, a.compare)
     out = a.out
     check_out_dir(out)
-    spec = with_ergometer_constant(_task_spec(a.model, a.energetics), a.ergometer_constant)
+    spec = with_ergometer_constant(_task_spec(model, a.energetics), a.ergometer_constant)
     doc = predict(s, out, resume=a.resume, scheduler=a.scheduler, spec=spec,
                   log=sys.stderr if not a.quiet else open(os.devnull, "w"), **worker_timeout(a))
     if not a.no_report:  # the pipeline returns, the command writes
@@ -296,6 +305,9 @@ def add_parsers(sub) -> None:
                    help="12 free parameters, the other muscles unexcited")
     p.add_argument("--model", default=None, metavar="FILE",
                    help="knee model file (default: the built-in tsianos2016_knee)")
+    p.add_argument("--task", default=None, metavar="NAME|FILE",
+                   help="a task file (docs/tasks.md), or an installed task's name (tsianos2016_knee_extension, the "
+                        "study's, is the default task): its model and loads (--loads still overrides its loads)")
     p.add_argument("--ergometer-constant", default=None, metavar="calibrated|study|C",
                    help="the ergometer law's c in F = (P / c) omega: calibrated (the c at which the law absorbs the "
                         "nominal load on the target motion, from the model's own dynamics), study (the study's "

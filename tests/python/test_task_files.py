@@ -1,0 +1,110 @@
+"""Task files (vo2sim.taskfile, docs/tasks.md): the study's task is the installed default task
+file and `vo2sim predict --task` runs it as the default run, bit for bit; a task file's model
+path resolves against the task file's folder; a bad task file is refused before anything is
+written, naming the file, the key and the value."""
+import json
+import os
+import shutil
+
+import pytest
+
+import vo2sim
+from conftest import ROOT, run_cli_in_process
+from predict_helpers import TINY_CLI
+from vo2sim import _core
+from vo2sim.study import ERROR_LIMIT_DEG2S, STUDY_LOADS_W
+from vo2sim.taskfile import DEFAULT_TASK, builtin_task_names, read_task
+
+SHORT = [a for a in TINY_CLI if a != "--quiet"] + ["--max-generations", "2", "--quiet"]
+TASK = json.loads((ROOT / "models" / "tasks" / f"{DEFAULT_TASK}.json").read_text())
+
+
+def _without_loads(args):
+    k = args.index("--loads")
+    return args[:k] + args[k + 2:]
+
+
+def test_the_studys_task_is_the_installed_default_task():
+    """Its loads are the study's, its model the built-in leg, its coordinate the leg's free one
+    and its acceptance the study's criterion (Tsianos & MacFadden 2016, Methods)."""
+    assert DEFAULT_TASK in builtin_task_names()
+    t = read_task(DEFAULT_TASK)
+    assert t.loads_W == STUDY_LOADS_W and t.model is None
+    free = [n for n, c in _core.KneeModel.default().coordinates.items() if c["free"]]
+    assert [t.coordinate] == free == ["knee_angle_r"]
+    assert t.acceptable_movement_error_deg2s == ERROR_LIMIT_DEG2S == 5.0
+    assert t.searched_first == vo2sim.task.QUADRICEPS
+    assert read_task(os.path.join(os.path.dirname(vo2sim.__file__), "models", "tasks", f"{DEFAULT_TASK}.json")) == t
+
+
+def test_predict_with_the_studys_task_file_is_the_default_run_bit_for_bit(tmp_path):
+    """The task's loads replace the preset's (two of them chosen with --loads here, to keep the
+    test short) and its built-in model is the default's: the results are the same, number for
+    number."""
+    task_run = run_cli_in_process(*SHORT, "--task", DEFAULT_TASK, "--out", tmp_path / "task")
+    plain = run_cli_in_process(*SHORT, "--out", tmp_path / "plain")
+    assert task_run.returncode == plain.returncode == 0, task_run.stderr + plain.stderr
+    a, b = (json.loads((tmp_path / d / "results.json").read_text()) for d in ("task", "plain"))
+    for doc in (a, b):
+        doc.pop("wall_time_s", None)
+        for load in doc["loads"]:
+            for t in load["trials"]:
+                t.pop("wall_time_s", None)
+    assert a["settings"] == b["settings"] and a["loads"] == b["loads"]
+
+
+def test_a_task_files_model_resolves_against_its_folder_and_its_loads_are_used(tmp_path, monkeypatch):
+    folder = tmp_path / "study"
+    folder.mkdir()
+    shutil.copy(ROOT / "models" / "knee" / "tsianos2016_knee.json", folder / "leg.json")
+    (folder / "task.json").write_text(json.dumps({**TASK, "name": "mine", "model": "leg.json", "loads_W": [11.0]}))
+    monkeypatch.chdir(tmp_path)  # elsewhere than the task file's folder
+    t = read_task("study/task.json")
+    assert t.model == str(folder / "leg.json") and t.loads_W == (11.0,)
+    r = run_cli_in_process(*_without_loads(SHORT), "--task", folder / "task.json", "--out", tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((tmp_path / "run" / "results.json").read_text())
+    assert [l["load_W"] for l in doc["loads"]] == [11.0]
+    assert doc["settings"]["model"] == str(folder / "leg.json")
+
+
+def _bad(tmp_path, **changes):
+    doc = {**TASK, **changes}
+    for k in [k for k, v in changes.items() if v is None]:
+        doc.pop(k)
+    f = tmp_path / "task.json"
+    f.write_text(json.dumps(doc))
+    return f
+
+
+@pytest.mark.parametrize("changes, named", [
+    ({"format": "vo2sim.model"}, "format"),
+    ({"loads_W": [-1.0]}, "loads_W[0]"),
+    ({"loads_W": []}, "loads_W"),
+    ({"name": None}, "'name' is a required property"),
+    ({"target": "sine"}, "'target' was unexpected"),
+    ({"coordinate": "elbow_flexion"}, "invalid coordinate = 'elbow_flexion': not a coordinate of the model"),
+    ({"coordinate": "hip_flexion_r"}, "invalid coordinate = 'hip_flexion_r': fixed in the model"),
+    ({"searched_first": ["VL", "XX"]}, "invalid searched_first = 'XX': not a muscle of the model"),
+    ({"searched_first": ["VL", "VI"]}, "the compiled engine searches the quadriceps first"),
+    ({"acceptable_movement_error_deg2s": 10.0}, "invalid acceptable_movement_error_deg2s = 10.0"),
+    ({"model": "missing.json"}, "invalid model = 'missing.json': resolves to"),
+    ({"model": "."}, "it is a directory"),
+    ({"model": "task.json"}, "is not a valid vo2sim model"),
+])
+def test_a_bad_task_file_is_refused_naming_the_file_key_and_value_before_anything_is_written(tmp_path, changes, named):
+    f = _bad(tmp_path, **changes)
+    with pytest.raises(_core.DataFileError) as e:
+        read_task(str(f))
+    assert str(e.value).startswith(str(f)) and named in str(e.value), str(e.value)
+    r = run_cli_in_process(*SHORT, "--task", f, "--out", tmp_path / "out")
+    assert r.returncode == 2 and named in r.stderr and not (tmp_path / "out").exists(), r.stderr
+
+
+def test_a_task_that_is_neither_installed_nor_a_file_and_a_task_with_a_model_are_refused(tmp_path):
+    r = run_cli_in_process(*SHORT, "--task", "no_such_task", "--out", tmp_path / "out")
+    assert r.returncode == 2 and "not an installed task" in r.stderr and DEFAULT_TASK in r.stderr
+    r = run_cli_in_process(*SHORT, "--task", DEFAULT_TASK, "--model", ROOT / "models/knee/tsianos2016_knee.json",
+                           "--out", tmp_path / "out")
+    assert r.returncode == 2 and "give one" in r.stderr
+    assert not (tmp_path / "out").exists()
