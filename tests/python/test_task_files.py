@@ -51,6 +51,16 @@ def test_predict_with_the_studys_task_file_is_the_default_run_bit_for_bit(tmp_pa
             for t in load["trials"]:
                 t.pop("wall_time_s", None)
     assert a["settings"] == b["settings"] and a["loads"] == b["loads"]
+    # The run names its task; the default run names none.
+    assert a["task"] == {"name": DEFAULT_TASK, "file": read_task(DEFAULT_TASK).path} and "task" not in b
+
+
+def test_the_report_names_the_task(tmp_path):
+    r = run_cli_in_process(*[x for x in SHORT if x != "--no-report"], "--task", DEFAULT_TASK, "--no-opensim-files",
+                           "--out", tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    page = (tmp_path / "run" / "report.html").read_text()
+    assert f"Task: {DEFAULT_TASK} (task file " in page
 
 
 def test_a_task_files_model_resolves_against_its_folder_and_its_loads_are_used(tmp_path, monkeypatch):

@@ -59,7 +59,7 @@ def cmd_predict(a):
     from ..evaluate import TaskSpec
     from ..predict import PRESETS, check_baseline, compare_results, predict
     s = dataclasses.replace(PRESETS[a.preset], **settings_overrides(a))
-    model = a.model
+    model, task = a.model, None
     if a.task is not None:  # the task's model and loads; --loads still chooses among loads
         from ..taskfile import read_task
         if a.model is not None:
@@ -78,7 +78,7 @@ def cmd_predict(a):
     check_out_dir(out)
     spec = with_ergometer_constant(_task_spec(model, a.energetics), a.ergometer_constant)
     doc = predict(s, out, resume=a.resume, scheduler=a.scheduler, spec=spec,
-                  log=sys.stderr if not a.quiet else open(os.devnull, "w"), **worker_timeout(a))
+                  log=sys.stderr if not a.quiet else open(os.devnull, "w"), task_file=task, **worker_timeout(a))
     if not a.no_report:  # the pipeline returns, the command writes
         from ..reports.report import write_report
         write_report(doc, out, spec.build_task())

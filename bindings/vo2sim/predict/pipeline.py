@@ -19,6 +19,7 @@ from ..progress import Progress
 from ..reproducibility import fingerprint, same_numerics
 from ..runguard import StopOnSignal, guarded_run
 from ..study import load_vo2_conversion
+from ..taskfile import TaskFile
 from .continuation import choose_start, continuation_order
 from .converged import converged_load
 from .documents import RESULTS_FORMAT, load_document, settings_document, trial_document
@@ -30,7 +31,7 @@ __all__ = ["predict", "Eta"]
 
 def predict(settings: PredictSettings, out_dir: str, *, resume: bool = False, scheduler: Optional[str] = None,
             spec: TaskSpec = TaskSpec(), log=sys.stderr, worker_timeout_s: float = DEFAULT_WORKER_TIMEOUT_S,
-            stop: Optional[StopOnSignal] = None) -> dict:
+            stop: Optional[StopOnSignal] = None, task_file: Optional[TaskFile] = None) -> dict:
     """Run every trial at every load (checkpointing after each generation in out_dir/checkpoints),
     choose the predictions, write results.json (atomically) and return the results document; the
     caller writes the report (vo2sim.reports.report.write_report, as ``vo2sim predict`` does). With a
@@ -39,7 +40,8 @@ def predict(settings: PredictSettings, out_dir: str, *, resume: bool = False, sc
 
     The run holds out_dir's lock, and stops at the checkpoint after a SIGINT, SIGTERM or SIGHUP
     with vo2sim.runguard.RunStopped (`stop`: an enclosing run's handler); a write that fails for
-    want of room ends it with RunWriteError. Either way a resume continues it."""
+    want of room ends it with RunWriteError. Either way a resume continues it. `task_file`: the
+    task file the run's model and loads came from (vo2sim.taskfile), named in the results."""
     settings.validate()
     task = spec.build_task()
     quadriceps_indices(task)  # a model without the quadriceps is refused before anything is written
@@ -47,7 +49,7 @@ def predict(settings: PredictSettings, out_dir: str, *, resume: bool = False, sc
     evaluate = make_evaluator(scheduler, spec, worker_timeout_s=worker_timeout_s)
     try:
         with guarded_run(out_dir, "predict", stop, log) as guard, Progress(log) as line:
-            return _Run(settings, out_dir, resume, scheduler, spec, line, task, evaluate, guard).run()
+            return _Run(settings, out_dir, resume, scheduler, spec, line, task, evaluate, guard, task_file).run()
     except ClusterLostError as e:
         raise ClusterLostError(f"predict: {e}. The finished generations are checkpointed in "
                                f"{os.path.join(out_dir, 'checkpoints')}: once the cluster is back, run the same "
@@ -71,9 +73,11 @@ class _Run:
     where a resume finds them finished), the progress line and its ETA, and the results."""
 
     def __init__(self, settings: PredictSettings, out_dir: str, resume: bool, scheduler: Optional[str],
-                 spec: TaskSpec, line: Progress, task, evaluate, guard: StopOnSignal):
+                 spec: TaskSpec, line: Progress, task, evaluate, guard: StopOnSignal,
+                 task_file: Optional[TaskFile] = None):
         self.settings, self.out_dir, self.resume, self.scheduler, self.spec = settings, out_dir, resume, scheduler, spec
         self.line, self.task, self.evaluate, self.guard = line, task, evaluate, guard
+        self.task_file = task_file
         self.ck_dir = os.path.join(out_dir, "checkpoints")
         # A converged load's restarts stop when they agree, so its unit of progress is the load; a
         # trials run's is the trial.
@@ -125,6 +129,8 @@ class _Run:
                "loads": [self.by_index[i] for i in range(len(settings.loads_W))]}
         if continuation is not None:
             doc["continuation"] = continuation
+        if self.task_file is not None:
+            doc["task"] = {"name": self.task_file.name, "file": self.task_file.path}
         write_json_atomically(os.path.join(self.out_dir, "results.json"), doc)
         return doc
 

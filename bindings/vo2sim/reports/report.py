@@ -364,7 +364,11 @@ def write_report(doc: dict, out_dir: str, task=None, variants: Sequence[dict] = 
                f"the typical set scores best); each start is the best at its load of the typical set, the winners "
                f"found before it and the interpolation between its finished neighbours' winners.</p>") if order else ""
     os.makedirs(out_dir, exist_ok=True)
+    named = doc.get("task")  # the task file the run came from (vo2sim predict --task)
+    task_line = (f"<p>Task: {html.escape(named['name'])} (task file {html.escape(named['file'])}; docs/tasks.md).</p>"
+                 if named else "")
     page = html_page("vo2sim prediction", f"""<h1>vo2sim: predicted metabolic rate and VO2 in one-leg knee extension</h1>
+{task_line}
 {image_sections(answer)}
 <p>Measured points: thigh VO2 from Krustrup, Hellsten &amp; Bangsbo 2004 and Ferguson et al. 2006 (the same
 laboratory and ergometer as the study's Andersen &amp; Saltin 1985 data, other subjects; primary component only at
