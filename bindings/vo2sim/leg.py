@@ -136,14 +136,14 @@ class Leg:
             hip_flexion_rad=None if hip_flexion_deg is None else math.radians(hip_flexion_deg),
             thigh_elevation_rad=None if thigh_elevation_deg is None else math.radians(thigh_elevation_deg))
         self.kinematics = _core.LegKinematics(self.model)
-        self._system = None
+        # Built now (under a millisecond), so that what only the assembled system can see, such as
+        # an ergometer point on the knee axis, is refused here rather than at a first use.
+        self._system = _core.KneeExtensionSystem(self.model)
         self._muscles = {}
 
     @property
     def system(self) -> "_core.KneeExtensionSystem":
-        """The Simbody system (built on first use)."""
-        if self._system is None:
-            self._system = _core.KneeExtensionSystem(self.model)
+        """The Simbody system of the leg and the ergometer."""
         return self._system
 
     @property

@@ -483,6 +483,14 @@ def _numeric_paths(node, path=()):
 MODEL_NUMBERS = list(_numeric_paths(_MODEL))
 
 
+def test_an_ergometer_point_on_the_knee_axis_is_refused_when_the_leg_is_made():
+    """The case Hypothesis drew below (the ergometer's y at 1e-300 puts its point on the knee's
+    axis): refused by Leg() itself, naming the ankle location, not at a first use."""
+    text = mutated(json.dumps(_MODEL).encode(), ("ergometer", "location_m", "value", 1), 1e-300).decode()
+    with pytest.raises(_core.InvalidParameterError, match="ankle location"):
+        vo2sim.Leg(_core.KneeModel.parse(text, "fuzz.json"))
+
+
 @SETTINGS
 @given(st.sampled_from(MODEL_NUMBERS), st.sampled_from([1e300, -1e300, 1e30, -1e30, 1e-300]))
 def test_any_number_of_the_model_set_to_an_extreme_is_refused_or_harmless(path, value):
@@ -496,12 +504,11 @@ def test_any_number_of_the_model_set_to_an_extreme_is_refused_or_harmless(path, 
         assert str(e).startswith("fuzz.json")
         return
     try:
-        # What only the assembled system can see, an ankle on the knee axis, is refused when the
-        # system is first built: by the Leg, or by its first inverse dynamics.
-        r = vo2sim.Leg(model).inverse_dynamics(23.5, samples_per_cycle=16)
-    except _core.InvalidParameterError as e:
+        leg = vo2sim.Leg(model)
+    except _core.InvalidParameterError as e:  # what only the assembled system can see: an ankle on the knee axis
         assert e.parameter and e.value, str(e)
         return
+    r = leg.inverse_dynamics(23.5, samples_per_cycle=16)
     assert math.isfinite(r.ergometer_mean_power_W) and abs(r.ergometer_mean_power_W) < 1e4
 
 
