@@ -81,6 +81,16 @@ PulseParameterLayout KneeExtensionTask::getPulseLayout(bool quadricepsOnly) cons
     for (int j = 0; j < getNumMuscles(); ++j) all[std::size_t(j)] = j;
     return PulseParameterLayout(getMuscleCodes(), all, getNumMuscles(), getPeriod());
 }
+namespace {
+// The sizes a set may have, in words: "39 (amplitude, ...) or 12 (quadriceps VL VI VM RF only)".
+std::string describeSetSizes(const PulseParameterLayout& all, const PulseParameterLayout& quadriceps) {
+    std::string codes;
+    for (const std::string& c : quadriceps.getMuscleCodes()) codes += (codes.empty() ? "" : " ") + c;
+    return std::to_string(all.getNumParameters()) + " (amplitude, phase_s, duration_s per muscle) or " +
+           std::to_string(quadriceps.getNumParameters()) + " (quadriceps " + codes + " only)";
+}
+}  // namespace
+
 // One rule for a single set (makeExcitations), a set file (parseExcitationSet) and a batch's
 // columns (simulateBatch).
 PulseParameterLayout KneeExtensionTask::getPulseLayoutOfSize(int numParameters, const std::string& where,
@@ -88,12 +98,7 @@ PulseParameterLayout KneeExtensionTask::getPulseLayoutOfSize(int numParameters, 
     const PulseParameterLayout all = getPulseLayout(false), quadriceps = getPulseLayout(true);
     if (numParameters == all.getNumParameters()) return all;
     if (numParameters == quadriceps.getNumParameters()) return quadriceps;
-    std::string codes;
-    for (const std::string& c : quadriceps.getMuscleCodes()) codes += (codes.empty() ? "" : " ") + c;
-    throw InvalidParameter(where, what, double(numParameters),
-                           "must be " + std::to_string(all.getNumParameters()) +
-                               " (amplitude, phase_s, duration_s per muscle) or " +
-                               std::to_string(quadriceps.getNumParameters()) + " (quadriceps " + codes + " only)");
+    throw InvalidParameter(where, what, double(numParameters), "must be " + describeSetSizes(all, quadriceps));
 }
 double KneeExtensionTask::getPeriod() const { return m_pool->model.getTask().period_s; }
 const Tsianos2012Muscle& KneeExtensionTask::getMuscle(int i) const {
@@ -129,8 +134,9 @@ std::vector<double> KneeExtensionTask::parseParameterSet(const std::string& text
         p = v.asNumberArray();
         try {
             p = getPulseLayoutOfSize(int(p.size())).expand(p);
-        } catch (const InvalidParameter& e) {
-            v.fail(std::to_string(p.size()) + " values; expected " + e.getRequirement().substr(std::string("must be ").size()));
+        } catch (const InvalidParameter&) {  // said as a file's error: at its key and line
+            v.fail(std::to_string(p.size()) + " values; expected " +
+                   describeSetSizes(getPulseLayout(false), getPulseLayout(true)));
         }
     } else {
         const detail::JsonView pulses = root.get("pulses");
