@@ -28,8 +28,41 @@ inline const char* headerDoc(const char* name) {
 }
 /// headerDoc of `cls::member`, written as the C++ names them: VO2SIM_DOC(MuscleTrajectory, time).
 #define VO2SIM_DOC(cls, member) ::vo2sim_py::headerDoc(#cls "::" #member)
+/// A field's member pointer and its header's documentation, from one name:
+/// .def_readonly("time_s", VO2SIM_FIELD(MuscleTrajectory, time)).
+#define VO2SIM_FIELD(cls, member) &cls::member, VO2SIM_DOC(cls, member)
 
 namespace py = pybind11;
+
+/// The names of the fields bound on class `cls` (its instance properties, in the order they were
+/// bound; static properties and methods left out).
+inline std::vector<std::string> boundFieldNames(const py::handle& cls) {
+    const py::object property = py::module_::import("builtins").attr("property");
+    std::vector<std::string> names;
+    for (const auto& item : cls.attr("__dict__").attr("items")()) {
+        const py::tuple kv = py::reinterpret_borrow<py::tuple>(item);
+        if (py::type::of(kv[1]).is(property)) names.push_back(kv[0].cast<std::string>());
+    }
+    return names;
+}
+
+/// {field: value} of a bound object, every field of its class (boundFieldNames).
+inline py::dict boundFields(const py::object& self) {
+    py::dict d;
+    for (const std::string& name : boundFieldNames(py::type::of(self))) d[name.c_str()] = self.attr(name.c_str());
+    return d;
+}
+
+/// "Class(field=value, ...)" of a bound object.
+inline std::string boundFieldsRepr(const py::object& self, const std::string& className) {
+    std::string out = className + "(";
+    bool first = true;
+    for (const auto& kv : boundFields(self)) {
+        out += (first ? "" : ", ") + kv.first.cast<std::string>() + "=" + py::repr(kv.second).cast<std::string>();
+        first = false;
+    }
+    return out + ")";
+}
 using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 inline Array toArray(const std::vector<double>& v) {

@@ -9,7 +9,6 @@
 
 #include <algorithm>
 #include <array>
-#include <iterator>
 
 namespace vo2sim_py {
 
@@ -35,69 +34,69 @@ void bindResults(py::module_& m) {
             t.def_property_readonly((prefix + types[i] + suffix).c_str(),
                                     [field, i](const T& r) { return toArray((r.*field)[i]); }, doc);
     };
-    series("time_s", &T::time, VO2SIM_DOC(MuscleTrajectory, time));
-    series("excitation", &T::excitation, VO2SIM_DOC(MuscleTrajectory, excitation));
-    series("effective_excitation", &T::effectiveExcitation, VO2SIM_DOC(MuscleTrajectory, effectiveExcitation));
-    series("musculotendon_length_m", &T::musculotendonLength, VO2SIM_DOC(MuscleTrajectory, musculotendonLength));
-    series("musculotendon_speed_m_per_s", &T::musculotendonSpeed, VO2SIM_DOC(MuscleTrajectory, musculotendonSpeed));
-    series("tendon_force_N", &T::tendonForce, VO2SIM_DOC(MuscleTrajectory, tendonForce));
-    series("fiber_force_N", &T::fiberForce, VO2SIM_DOC(MuscleTrajectory, fiberForce));
-    series("active_force_N", &T::activeForce, VO2SIM_DOC(MuscleTrajectory, activeForce));
-    series("fascicle_length_norm", &T::fascicleLength, VO2SIM_DOC(MuscleTrajectory, fascicleLength));
-    series("fascicle_velocity_L0_per_s", &T::fascicleVelocity, VO2SIM_DOC(MuscleTrajectory, fascicleVelocity));
-    series("tendon_length_norm", &T::tendonLength, VO2SIM_DOC(MuscleTrajectory, tendonLength));
-    perType("activation_", "", &T::activation, VO2SIM_DOC(MuscleTrajectory, activation));
-    perType("recruited_fraction_", "", &T::recruitedFraction, VO2SIM_DOC(MuscleTrajectory, recruitedFraction));
-    perType("activation_rate_", "_W", &T::activationRate, VO2SIM_DOC(MuscleTrajectory, activationRate));
-    perType("cross_bridge_rate_", "_W", &T::crossBridgeRate, VO2SIM_DOC(MuscleTrajectory, crossBridgeRate));
-    perType("recovery_rate_", "_W", &T::recoveryRate, VO2SIM_DOC(MuscleTrajectory, recoveryRate));
-    series("activation_rate_W", &T::activationRateTotal, VO2SIM_DOC(MuscleTrajectory, activationRateTotal));
-    series("cross_bridge_rate_W", &T::crossBridgeRateTotal, VO2SIM_DOC(MuscleTrajectory, crossBridgeRateTotal));
-    series("recovery_rate_W", &T::recoveryRateTotal, VO2SIM_DOC(MuscleTrajectory, recoveryRateTotal));
-    series("basal_rate_W", &T::basalRate, VO2SIM_DOC(MuscleTrajectory, basalRate));
-    series("metabolic_rate_W", &T::metabolicRate, VO2SIM_DOC(MuscleTrajectory, metabolicRate));
-    series("mechanical_power_W", &T::mechanicalPower, VO2SIM_DOC(MuscleTrajectory, mechanicalPower));
-    series("heat_rate_W", &T::heatRate, VO2SIM_DOC(MuscleTrajectory, heatRate));
-    series("metabolic_energy_J", &T::metabolicEnergy, VO2SIM_DOC(MuscleTrajectory, metabolicEnergy));
-    series("activation_energy_J", &T::activationEnergy, VO2SIM_DOC(MuscleTrajectory, activationEnergy));
-    series("cross_bridge_energy_J", &T::crossBridgeEnergy, VO2SIM_DOC(MuscleTrajectory, crossBridgeEnergy));
-    series("recovery_energy_J", &T::recoveryEnergy, VO2SIM_DOC(MuscleTrajectory, recoveryEnergy));
-    series("basal_energy_J", &T::basalEnergy, VO2SIM_DOC(MuscleTrajectory, basalEnergy));
-    perType("initial_energy_", "_J", &T::initialEnergy, VO2SIM_DOC(MuscleTrajectory, initialEnergy));
-    series("mechanical_work_J", &T::mechanicalWork, VO2SIM_DOC(MuscleTrajectory, mechanicalWork));
-    series("positive_work_J", &T::positiveWork, VO2SIM_DOC(MuscleTrajectory, positiveWork));
-    series("heat_J", &T::heat, VO2SIM_DOC(MuscleTrajectory, heat));
-    series("final_state", &T::finalState, VO2SIM_DOC(MuscleTrajectory, finalState));
+    series("time_s", VO2SIM_FIELD(MuscleTrajectory, time));
+    series("excitation", VO2SIM_FIELD(MuscleTrajectory, excitation));
+    series("effective_excitation", VO2SIM_FIELD(MuscleTrajectory, effectiveExcitation));
+    series("musculotendon_length_m", VO2SIM_FIELD(MuscleTrajectory, musculotendonLength));
+    series("musculotendon_speed_m_per_s", VO2SIM_FIELD(MuscleTrajectory, musculotendonSpeed));
+    series("tendon_force_N", VO2SIM_FIELD(MuscleTrajectory, tendonForce));
+    series("fiber_force_N", VO2SIM_FIELD(MuscleTrajectory, fiberForce));
+    series("active_force_N", VO2SIM_FIELD(MuscleTrajectory, activeForce));
+    series("fascicle_length_norm", VO2SIM_FIELD(MuscleTrajectory, fascicleLength));
+    series("fascicle_velocity_L0_per_s", VO2SIM_FIELD(MuscleTrajectory, fascicleVelocity));
+    series("tendon_length_norm", VO2SIM_FIELD(MuscleTrajectory, tendonLength));
+    perType("activation_", "", VO2SIM_FIELD(MuscleTrajectory, activation));
+    perType("recruited_fraction_", "", VO2SIM_FIELD(MuscleTrajectory, recruitedFraction));
+    perType("activation_rate_", "_W", VO2SIM_FIELD(MuscleTrajectory, activationRate));
+    perType("cross_bridge_rate_", "_W", VO2SIM_FIELD(MuscleTrajectory, crossBridgeRate));
+    perType("recovery_rate_", "_W", VO2SIM_FIELD(MuscleTrajectory, recoveryRate));
+    series("activation_rate_W", VO2SIM_FIELD(MuscleTrajectory, activationRateTotal));
+    series("cross_bridge_rate_W", VO2SIM_FIELD(MuscleTrajectory, crossBridgeRateTotal));
+    series("recovery_rate_W", VO2SIM_FIELD(MuscleTrajectory, recoveryRateTotal));
+    series("basal_rate_W", VO2SIM_FIELD(MuscleTrajectory, basalRate));
+    series("metabolic_rate_W", VO2SIM_FIELD(MuscleTrajectory, metabolicRate));
+    series("mechanical_power_W", VO2SIM_FIELD(MuscleTrajectory, mechanicalPower));
+    series("heat_rate_W", VO2SIM_FIELD(MuscleTrajectory, heatRate));
+    series("metabolic_energy_J", VO2SIM_FIELD(MuscleTrajectory, metabolicEnergy));
+    series("activation_energy_J", VO2SIM_FIELD(MuscleTrajectory, activationEnergy));
+    series("cross_bridge_energy_J", VO2SIM_FIELD(MuscleTrajectory, crossBridgeEnergy));
+    series("recovery_energy_J", VO2SIM_FIELD(MuscleTrajectory, recoveryEnergy));
+    series("basal_energy_J", VO2SIM_FIELD(MuscleTrajectory, basalEnergy));
+    perType("initial_energy_", "_J", VO2SIM_FIELD(MuscleTrajectory, initialEnergy));
+    series("mechanical_work_J", VO2SIM_FIELD(MuscleTrajectory, mechanicalWork));
+    series("positive_work_J", VO2SIM_FIELD(MuscleTrajectory, positiveWork));
+    series("heat_J", VO2SIM_FIELD(MuscleTrajectory, heat));
+    series("final_state", VO2SIM_FIELD(MuscleTrajectory, finalState));
     t.def_property_readonly("solver_stats", [](const T& r) {
         return integratorStatistics(r.numSteps, r.numRhsEvaluations, r.numJacobianEvaluations, r.numRestarts);
     }, "CVODE's steps, right-hand sides, Jacobians and restarts");
 
     using F = Tsianos2012Muscle::FiberTypeOutputs;
     py::class_<F>(m, "FiberTypeOutputs", "One fibre type's part of MuscleOutputs")
-        .def_readonly("recruited_fraction", &F::recruitedFraction, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, recruitedFraction))
-        .def_readonly("activation", &F::activation, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, activation))
-        .def_readonly("activation_rate_W", &F::activationRate, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, activationRate))
-        .def_readonly("cross_bridge_rate_W", &F::crossBridgeRate, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, crossBridgeRate))
-        .def_readonly("recovery_rate_W", &F::recoveryRate, VO2SIM_DOC(Tsianos2012Muscle::FiberTypeOutputs, recoveryRate));
+        .def_readonly("recruited_fraction", VO2SIM_FIELD(Tsianos2012Muscle::FiberTypeOutputs, recruitedFraction))
+        .def_readonly("activation", VO2SIM_FIELD(Tsianos2012Muscle::FiberTypeOutputs, activation))
+        .def_readonly("activation_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::FiberTypeOutputs, activationRate))
+        .def_readonly("cross_bridge_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::FiberTypeOutputs, crossBridgeRate))
+        .def_readonly("recovery_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::FiberTypeOutputs, recoveryRate));
     using O = Tsianos2012Muscle::Outputs;
     py::class_<O>(m, "MuscleOutputs", "The muscle's outputs at one state and input (Tsianos2012Muscle::calcOutputs)")
-        .def_readonly("fascicle_length_norm", &O::fascicleLength, VO2SIM_DOC(Tsianos2012Muscle::Outputs, fascicleLength))
-        .def_readonly("fascicle_velocity_L0_per_s", &O::fascicleVelocity, VO2SIM_DOC(Tsianos2012Muscle::Outputs, fascicleVelocity))
-        .def_readonly("tendon_length_norm", &O::tendonLength, VO2SIM_DOC(Tsianos2012Muscle::Outputs, tendonLength))
-        .def_readonly("effective_excitation", &O::effectiveExcitation, VO2SIM_DOC(Tsianos2012Muscle::Outputs, effectiveExcitation))
-        .def_readonly("tendon_force_N", &O::tendonForce, VO2SIM_DOC(Tsianos2012Muscle::Outputs, tendonForce))
-        .def_readonly("fiber_force_N", &O::fiberForce, VO2SIM_DOC(Tsianos2012Muscle::Outputs, fiberForce))
-        .def_readonly("active_force_N", &O::activeForce, VO2SIM_DOC(Tsianos2012Muscle::Outputs, activeForce))
-        .def_readonly("parallel_elastic_force_N", &O::parallelElasticForce, VO2SIM_DOC(Tsianos2012Muscle::Outputs, parallelElasticForce))
+        .def_readonly("fascicle_length_norm", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, fascicleLength))
+        .def_readonly("fascicle_velocity_L0_per_s", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, fascicleVelocity))
+        .def_readonly("tendon_length_norm", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, tendonLength))
+        .def_readonly("effective_excitation", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, effectiveExcitation))
+        .def_readonly("tendon_force_N", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, tendonForce))
+        .def_readonly("fiber_force_N", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, fiberForce))
+        .def_readonly("active_force_N", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, activeForce))
+        .def_readonly("parallel_elastic_force_N", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, parallelElasticForce))
         .def_property_readonly("slow", [](const O& o) { return o.fiberTypes[0]; }, "the slow fibres' part")
         .def_property_readonly("fast", [](const O& o) { return o.fiberTypes[1]; }, "the fast fibres' part")
-        .def_readonly("activation_rate_W", &O::activationRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, activationRate))
-        .def_readonly("cross_bridge_rate_W", &O::crossBridgeRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, crossBridgeRate))
-        .def_readonly("recovery_rate_W", &O::recoveryRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, recoveryRate))
-        .def_readonly("basal_rate_W", &O::basalRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, basalRate))
-        .def_readonly("metabolic_rate_W", &O::metabolicRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, metabolicRate))
-        .def_readonly("mechanical_power_W", &O::mechanicalPower, VO2SIM_DOC(Tsianos2012Muscle::Outputs, mechanicalPower))
-        .def_readonly("heat_rate_W", &O::heatRate, VO2SIM_DOC(Tsianos2012Muscle::Outputs, heatRate));
+        .def_readonly("activation_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, activationRate))
+        .def_readonly("cross_bridge_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, crossBridgeRate))
+        .def_readonly("recovery_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, recoveryRate))
+        .def_readonly("basal_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, basalRate))
+        .def_readonly("metabolic_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, metabolicRate))
+        .def_readonly("mechanical_power_W", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, mechanicalPower))
+        .def_readonly("heat_rate_W", VO2SIM_FIELD(Tsianos2012Muscle::Outputs, heatRate));
 }
 
 }  // namespace
@@ -154,14 +153,8 @@ void bindMuscleOptions(py::module_& m) {
                     "the shortest valid fascicle length (L0 units), away from the 1/L terms' pole");
     o.def_readwrite("max_length_factor", &O::maxLengthFactor,
                     "the longest valid fascicle length as a fraction of the smallest nf1/(nf1 - nf0)");
-    static const char* const kFields[] = {"recruitment", "units_per_fiber_type", "activation_scaling", "lengthening",
-                                          "recovery", "velocity_normalization", "include_basal",
-                                          "min_fascicle_length", "max_length_factor"};
-    o.def_property_readonly_static("fields", [](py::handle) {
-        py::tuple t(std::size(kFields));
-        for (std::size_t i = 0; i < std::size(kFields); ++i) t[i] = kFields[i];
-        return t;
-    }, "the fields, in order");
+    o.def_property_readonly_static("fields", [](const py::handle& cls) { return py::tuple(py::cast(boundFieldNames(cls))); },
+                                   "the fields, in order");
     o.def_property_readonly_static("choices", [](py::handle) {
         py::dict d;
         d["recruitment"] = getRecruitmentNames();
@@ -173,7 +166,7 @@ void bindMuscleOptions(py::module_& m) {
     }, "each enumerated option's names (the C++ tables), the command line's choices");
     o.def(py::init([](const py::kwargs& kw) {
         py::object x = py::cast(O());
-        const std::vector<std::string> fields(std::begin(kFields), std::end(kFields));
+        const std::vector<std::string> fields = boundFieldNames(py::type::of(x));
         for (const auto& item : kw) {
             const std::string key = py::str(item.first);
             if (std::find(fields.begin(), fields.end(), key) == fields.end()) {
@@ -186,23 +179,11 @@ void bindMuscleOptions(py::module_& m) {
         }
         return x.cast<O>();
     }), "MuscleOptions(**fields): the defaults, with the given fields set (each checked)");
-    o.def("as_dict", [](py::object self) {
-        py::dict d;
-        for (const char* f : kFields) d[f] = self.attr(f);
-        return d;
-    }, "{field: value}, in order");
-    o.def("__eq__", [](py::object a, py::object b) {
-        return py::isinstance<O>(b) && a.attr("as_dict")().equal(b.attr("as_dict")());
+    o.def("as_dict", &boundFields, "{field: value}, in order");
+    o.def("__eq__", [](const py::object& a, const py::object& b) {
+        return py::isinstance<O>(b) && boundFields(a).equal(boundFields(b));
     });
-    o.def("__repr__", [](py::object self) {
-        std::string s = "MuscleOptions(";
-        bool first = true;
-        for (const char* f : kFields) {
-            s += (first ? "" : ", ") + std::string(f) + "=" + std::string(py::str(py::repr(self.attr(f))));
-            first = false;
-        }
-        return s + ")";
-    });
+    o.def("__repr__", [](const py::object& self) { return boundFieldsRepr(self, "MuscleOptions"); });
 }
 
 }  // namespace
@@ -345,18 +326,18 @@ void bindMuscle(py::module_& m) {
         .def(py::init<>())
         .def_static("tsianos2016", &MuscleParameters::getTsianos2016, py::arg("code"))
         .def_static("tsianos2016_codes", &MuscleParameters::getTsianos2016Codes)
-        .def_readwrite("name", &MuscleParameters::name, VO2SIM_DOC(MuscleParameters, name))
-        .def_readwrite("F0_N", &MuscleParameters::maxIsometricForce, VO2SIM_DOC(MuscleParameters, maxIsometricForce))
-        .def_readwrite("L0_m", &MuscleParameters::optimalFiberLength, VO2SIM_DOC(MuscleParameters, optimalFiberLength))
-        .def_readwrite("tendon_slack_length_m", &MuscleParameters::tendonSlackLength, VO2SIM_DOC(MuscleParameters, tendonSlackLength))
-        .def_readwrite("tendon_length_at_F0_over_slack", &MuscleParameters::tendonLengthAtF0OverSlack, VO2SIM_DOC(MuscleParameters, tendonLengthAtF0OverSlack))
-        .def_readwrite("tendon_length_at_F0_m", &MuscleParameters::tendonLengthAtF0, VO2SIM_DOC(MuscleParameters, tendonLengthAtF0))
-        .def_readwrite("slow_fraction", &MuscleParameters::slowFraction, VO2SIM_DOC(MuscleParameters, slowFraction))
-        .def_readwrite("Ur", &MuscleParameters::fullRecruitmentExcitation, VO2SIM_DOC(MuscleParameters, fullRecruitmentExcitation))
-        .def_readwrite("Lmax", &MuscleParameters::maxFascicleLength, VO2SIM_DOC(MuscleParameters, maxFascicleLength))
-        .def_readwrite("path_length_max_m", &MuscleParameters::maxPathLength, VO2SIM_DOC(MuscleParameters, maxPathLength))
-        .def_readwrite("mass_kg", &MuscleParameters::mass, VO2SIM_DOC(MuscleParameters, mass))
-        .def_readwrite("effective_mass_fraction", &MuscleParameters::effectiveMassFraction, VO2SIM_DOC(MuscleParameters, effectiveMassFraction));
+        .def_readwrite("name", VO2SIM_FIELD(MuscleParameters, name))
+        .def_readwrite("F0_N", VO2SIM_FIELD(MuscleParameters, maxIsometricForce))
+        .def_readwrite("L0_m", VO2SIM_FIELD(MuscleParameters, optimalFiberLength))
+        .def_readwrite("tendon_slack_length_m", VO2SIM_FIELD(MuscleParameters, tendonSlackLength))
+        .def_readwrite("tendon_length_at_F0_over_slack", VO2SIM_FIELD(MuscleParameters, tendonLengthAtF0OverSlack))
+        .def_readwrite("tendon_length_at_F0_m", VO2SIM_FIELD(MuscleParameters, tendonLengthAtF0))
+        .def_readwrite("slow_fraction", VO2SIM_FIELD(MuscleParameters, slowFraction))
+        .def_readwrite("Ur", VO2SIM_FIELD(MuscleParameters, fullRecruitmentExcitation))
+        .def_readwrite("Lmax", VO2SIM_FIELD(MuscleParameters, maxFascicleLength))
+        .def_readwrite("path_length_max_m", VO2SIM_FIELD(MuscleParameters, maxPathLength))
+        .def_readwrite("mass_kg", VO2SIM_FIELD(MuscleParameters, mass))
+        .def_readwrite("effective_mass_fraction", VO2SIM_FIELD(MuscleParameters, effectiveMassFraction));
 
     // ---- the muscle -------------------------------------------------------------------------
     py::class_<Tsianos2012Muscle>(m, "Tsianos2012Muscle")

@@ -75,58 +75,41 @@ void bindSettings(py::module_& m) {
                            "docs/knee_task.md). Fields refuse values of the wrong kind; validate() checks the ranges, "
                            "as every simulation does.");
     c.def(py::init<>());
-    defNumber(c, "load_W", &Settings::load_W, VO2SIM_DOC(KneeExtensionTask::Settings, load_W));
-    defInteger(c, "num_cycles", &Settings::numCycles, VO2SIM_DOC(KneeExtensionTask::Settings, numCycles));
-    defInteger(c, "averaging_cycle", &Settings::averagingCycle, VO2SIM_DOC(KneeExtensionTask::Settings, averagingCycle));
+    defNumber(c, "load_W", VO2SIM_FIELD(KneeExtensionTask::Settings, load_W));
+    defInteger(c, "num_cycles", VO2SIM_FIELD(KneeExtensionTask::Settings, numCycles));
+    defInteger(c, "averaging_cycle", VO2SIM_FIELD(KneeExtensionTask::Settings, averagingCycle));
     defChoice(c, "integrator", &Settings::integrator, &KneeExtensionTask::parseIntegrator,
               &KneeExtensionTask::getIntegratorName, "cvode | cpodes | rkmerson");
-    defNumber(c, "relative_tolerance", &Settings::relativeTolerance, VO2SIM_DOC(KneeExtensionTask::Settings, relativeTolerance));
+    defNumber(c, "relative_tolerance", VO2SIM_FIELD(KneeExtensionTask::Settings, relativeTolerance));
     defNumber(c, "absolute_tolerance", &Settings::absoluteTolerance,
               "CVODE's absolute tolerance, a fraction of each state's typical magnitude");
-    defNumber(c, "accuracy", &Settings::accuracy, VO2SIM_DOC(KneeExtensionTask::Settings, accuracy));
-    defNumber(c, "max_step_s", &Settings::maxStep_s, VO2SIM_DOC(KneeExtensionTask::Settings, maxStep_s));
-    defInteger(c, "max_steps_per_segment", &Settings::maxStepsPerSegment, VO2SIM_DOC(KneeExtensionTask::Settings, maxStepsPerSegment));
-    defNumber(c, "fascicle_velocity_tolerance_factor", &Settings::fascicleVelocityToleranceFactor, VO2SIM_DOC(KneeExtensionTask::Settings, fascicleVelocityToleranceFactor));
-    defNumber(c, "restart_step_s", &Settings::restartStep_s, VO2SIM_DOC(KneeExtensionTask::Settings, restartStep_s));
+    defNumber(c, "accuracy", VO2SIM_FIELD(KneeExtensionTask::Settings, accuracy));
+    defNumber(c, "max_step_s", VO2SIM_FIELD(KneeExtensionTask::Settings, maxStep_s));
+    defInteger(c, "max_steps_per_segment", VO2SIM_FIELD(KneeExtensionTask::Settings, maxStepsPerSegment));
+    defNumber(c, "fascicle_velocity_tolerance_factor", VO2SIM_FIELD(KneeExtensionTask::Settings, fascicleVelocityToleranceFactor));
+    defNumber(c, "restart_step_s", VO2SIM_FIELD(KneeExtensionTask::Settings, restartStep_s));
     defChoice(c, "right_hand_side", &Settings::rightHandSide, &KneeExtensionTask::parseRightHandSide,
               &KneeExtensionTask::getRightHandSideName, "CVODE's right-hand side: compiled | simbody");
     defChoice(c, "effective_excitation", &Settings::effectiveExcitation, &KneeExtensionTask::parseEffectiveExcitation,
               &KneeExtensionTask::getEffectiveExcitationName,
               "the lumped muscles' U_eff: exact (closed form between stops) | integrated");
-    defFlag(c, "locate_rise_fall_switches", &Settings::locateRiseFallSwitches, VO2SIM_DOC(KneeExtensionTask::Settings, locateRiseFallSwitches));
-    defNumber(c, "output_interval_s", &Settings::outputInterval_s, VO2SIM_DOC(KneeExtensionTask::Settings, outputInterval_s));
+    defFlag(c, "locate_rise_fall_switches", VO2SIM_FIELD(KneeExtensionTask::Settings, locateRiseFallSwitches));
+    defNumber(c, "output_interval_s", VO2SIM_FIELD(KneeExtensionTask::Settings, outputInterval_s));
     c.def("validate", [](const Settings& s) { KneeExtensionTask::validateSettings(s); },
           "raise InvalidParameterError naming the first setting out of its range");
     // Every field, from the bound properties themselves (the list above is the only one).
-    auto asDict = [](const py::object& self) {
-        py::dict d;
-        const py::object property = py::module_::import("builtins").attr("property");
-        for (const auto& item : py::type::of(self).attr("__dict__").attr("items")()) {
-            const py::tuple kv = py::reinterpret_borrow<py::tuple>(item);
-            if (py::isinstance(kv[1], property)) d[kv[0]] = self.attr(kv[0]);
-        }
-        return d;
-    };
-    c.def("as_dict", asDict, "{setting: value}, in the order above");
-    c.def("__eq__", [asDict](const py::object& self, const py::object& other) {
-        return py::isinstance<Settings>(other) && asDict(self).equal(asDict(other));
+    c.def("as_dict", &boundFields, "{setting: value}, in the order above");
+    c.def("__eq__", [](const py::object& self, const py::object& other) {
+        return py::isinstance<Settings>(other) && boundFields(self).equal(boundFields(other));
     });
     // Sent to Dask workers by value (their transport); vo2sim never reads a pickle from a file.
-    c.def(py::pickle([asDict](const py::object& self) { return asDict(self); },
+    c.def(py::pickle([](const py::object& self) { return boundFields(self); },
                      [](const py::dict& d) {
                          py::object s = py::cast(Settings());
                          for (const auto& kv : d) py::setattr(s, kv.first, kv.second);
                          return s.cast<Settings>();
                      }));
-    c.def("__repr__", [asDict](const py::object& self) {
-        std::string out = "KneeTaskSettings(";
-        bool first = true;
-        for (const auto& kv : asDict(self)) {
-            out += (first ? "" : ", ") + kv.first.cast<std::string>() + "=" + reprOf(py::reinterpret_borrow<py::object>(kv.second));
-            first = false;
-        }
-        return out + ")";
-    });
+    c.def("__repr__", [](const py::object& self) { return boundFieldsRepr(self, "KneeTaskSettings"); });
 }
 
 template <class C>
@@ -148,25 +131,24 @@ void bindResults(py::module_& m) {
     py::class_<MuscleResult> mr(m, "MuscleTaskResult",
                                 "One muscle's part of a knee-task simulation (over the averaging cycle unless said "
                                 "otherwise; time series at the output interval)");
-    mr.def_readonly("code", &MuscleResult::code, VO2SIM_DOC(KneeExtensionTask::MuscleResult, code))
-        .def_readonly("metabolic_rate_W", &MuscleResult::metabolicRate_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, metabolicRate_W))
-        .def_readonly("activation_W", &MuscleResult::activation_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activation_W))
-        .def_readonly("cross_bridge_W", &MuscleResult::crossBridge_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, crossBridge_W))
-        .def_readonly("recovery_W", &MuscleResult::recovery_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, recovery_W))
-        .def_readonly("basal_W", &MuscleResult::basal_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, basal_W))
-        .def_readonly("musculotendon_work_J", &MuscleResult::musculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::MuscleResult, musculotendonWork_J))
-        .def_readonly("active_work_J", &MuscleResult::activeWork_J, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activeWork_J))
-        .def_readonly("established_metabolic_rate_W", &MuscleResult::establishedMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::MuscleResult, establishedMetabolicRate_W));
-    defSeries(mr, "excitation", &MuscleResult::excitation, VO2SIM_DOC(KneeExtensionTask::MuscleResult, excitation));
-    defSeries(mr, "tendon_force_N", &MuscleResult::tendonForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, tendonForce_N));
-    defSeries(mr, "fascicle_length_norm", &MuscleResult::fascicleLength_norm, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fascicleLength_norm));
-    defSeries(mr, "activation", &MuscleResult::activation, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activation));
-    defSeries(mr, "fascicle_velocity_L0_per_s", &MuscleResult::fascicleVelocity_L0_per_s, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fascicleVelocity_L0_per_s));
-    defSeries(mr, "fiber_force_N", &MuscleResult::fiberForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, fiberForce_N));
-    defSeries(mr, "active_force_N", &MuscleResult::activeForce_N, VO2SIM_DOC(KneeExtensionTask::MuscleResult, activeForce_N));
-    defSeries(mr, "force_length_multiplier", &MuscleResult::forceLengthMultiplier, VO2SIM_DOC(KneeExtensionTask::MuscleResult, forceLengthMultiplier));
-    defSeries(mr, "instantaneous_metabolic_rate_W", &MuscleResult::instantaneousMetabolicRate_W,
-              VO2SIM_DOC(KneeExtensionTask::MuscleResult, instantaneousMetabolicRate_W));
+    mr.def_readonly("code", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, code))
+        .def_readonly("metabolic_rate_W", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, metabolicRate_W))
+        .def_readonly("activation_W", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, activation_W))
+        .def_readonly("cross_bridge_W", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, crossBridge_W))
+        .def_readonly("recovery_W", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, recovery_W))
+        .def_readonly("basal_W", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, basal_W))
+        .def_readonly("musculotendon_work_J", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, musculotendonWork_J))
+        .def_readonly("active_work_J", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, activeWork_J))
+        .def_readonly("established_metabolic_rate_W", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, establishedMetabolicRate_W));
+    defSeries(mr, "excitation", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, excitation));
+    defSeries(mr, "tendon_force_N", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, tendonForce_N));
+    defSeries(mr, "fascicle_length_norm", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, fascicleLength_norm));
+    defSeries(mr, "activation", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, activation));
+    defSeries(mr, "fascicle_velocity_L0_per_s", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, fascicleVelocity_L0_per_s));
+    defSeries(mr, "fiber_force_N", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, fiberForce_N));
+    defSeries(mr, "active_force_N", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, activeForce_N));
+    defSeries(mr, "force_length_multiplier", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, forceLengthMultiplier));
+    defSeries(mr, "instantaneous_metabolic_rate_W", VO2SIM_FIELD(KneeExtensionTask::MuscleResult, instantaneousMetabolicRate_W));
     mr.def("__repr__", [](const MuscleResult& r) {
         return "MuscleTaskResult(" + r.code + ", metabolic_rate_W=" + std::to_string(r.metabolicRate_W) + ")";
     });
@@ -177,26 +159,26 @@ void bindResults(py::module_& m) {
     mr.attr("summary_series") = py::make_tuple("excitation", "tendon_force_N", "fascicle_length_norm");
 
     py::class_<Result> res(m, "TaskResult", "One simulation of the knee task. Angles follow the study (deg, 180 = straight).");
-    defSeries(res, "time_s", &Result::time_s, VO2SIM_DOC(KneeExtensionTask::Result, time_s));
-    defSeries(res, "knee_angle_deg", &Result::kneeAngle_deg, VO2SIM_DOC(KneeExtensionTask::Result, kneeAngle_deg));
-    defSeries(res, "knee_speed_deg_s", &Result::kneeSpeed_deg_s, VO2SIM_DOC(KneeExtensionTask::Result, kneeSpeed_deg_s));
-    defSeries(res, "target_angle_deg", &Result::targetAngle_deg, VO2SIM_DOC(KneeExtensionTask::Result, targetAngle_deg));
-    defSeries(res, "movement_error_deg2s_per_cycle", &Result::movementError_deg2s, VO2SIM_DOC(KneeExtensionTask::Result, movementError_deg2s));
-    res.def_readonly("total_movement_error_deg2s", &Result::totalMovementError_deg2s, VO2SIM_DOC(KneeExtensionTask::Result, totalMovementError_deg2s))
-        .def_readonly("averaging_cycle", &Result::averagingCycle, VO2SIM_DOC(KneeExtensionTask::Result, averagingCycle))
-        .def_readonly("metabolic_rate_W", &Result::metabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, metabolicRate_W))
-        .def_readonly("established_metabolic_rate_W", &Result::establishedMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, establishedMetabolicRate_W))
-        .def_readonly("activation_W", &Result::activation_W, VO2SIM_DOC(KneeExtensionTask::Result, activation_W))
-        .def_readonly("cross_bridge_W", &Result::crossBridge_W, VO2SIM_DOC(KneeExtensionTask::Result, crossBridge_W))
-        .def_readonly("recovery_W", &Result::recovery_W, VO2SIM_DOC(KneeExtensionTask::Result, recovery_W))
-        .def_readonly("basal_W", &Result::basal_W, VO2SIM_DOC(KneeExtensionTask::Result, basal_W));
-    defSeries(res, "cycle_metabolic_rate_W", &Result::cycleMetabolicRate_W, VO2SIM_DOC(KneeExtensionTask::Result, cycleMetabolicRate_W));
-    res.def_readonly("musculotendon_work_J", &Result::musculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::Result, musculotendonWork_J))
-        .def_readonly("ergometer_load_W", &Result::ergometerLoad_W, VO2SIM_DOC(KneeExtensionTask::Result, ergometerLoad_W))
-        .def_readonly("ergometer_mean_power_W", &Result::ergometerMeanPower_W, VO2SIM_DOC(KneeExtensionTask::Result, ergometerMeanPower_W));
-    defSeries(res, "cycle_musculotendon_work_J", &Result::cycleMusculotendonWork_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleMusculotendonWork_J));
-    defSeries(res, "cycle_mechanical_energy_change_J", &Result::cycleMechanicalEnergyChange_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleMechanicalEnergyChange_J));
-    defSeries(res, "cycle_ergometer_work_J", &Result::cycleErgometerWork_J, VO2SIM_DOC(KneeExtensionTask::Result, cycleErgometerWork_J));
+    defSeries(res, "time_s", VO2SIM_FIELD(KneeExtensionTask::Result, time_s));
+    defSeries(res, "knee_angle_deg", VO2SIM_FIELD(KneeExtensionTask::Result, kneeAngle_deg));
+    defSeries(res, "knee_speed_deg_s", VO2SIM_FIELD(KneeExtensionTask::Result, kneeSpeed_deg_s));
+    defSeries(res, "target_angle_deg", VO2SIM_FIELD(KneeExtensionTask::Result, targetAngle_deg));
+    defSeries(res, "movement_error_deg2s_per_cycle", VO2SIM_FIELD(KneeExtensionTask::Result, movementError_deg2s));
+    res.def_readonly("total_movement_error_deg2s", VO2SIM_FIELD(KneeExtensionTask::Result, totalMovementError_deg2s))
+        .def_readonly("averaging_cycle", VO2SIM_FIELD(KneeExtensionTask::Result, averagingCycle))
+        .def_readonly("metabolic_rate_W", VO2SIM_FIELD(KneeExtensionTask::Result, metabolicRate_W))
+        .def_readonly("established_metabolic_rate_W", VO2SIM_FIELD(KneeExtensionTask::Result, establishedMetabolicRate_W))
+        .def_readonly("activation_W", VO2SIM_FIELD(KneeExtensionTask::Result, activation_W))
+        .def_readonly("cross_bridge_W", VO2SIM_FIELD(KneeExtensionTask::Result, crossBridge_W))
+        .def_readonly("recovery_W", VO2SIM_FIELD(KneeExtensionTask::Result, recovery_W))
+        .def_readonly("basal_W", VO2SIM_FIELD(KneeExtensionTask::Result, basal_W));
+    defSeries(res, "cycle_metabolic_rate_W", VO2SIM_FIELD(KneeExtensionTask::Result, cycleMetabolicRate_W));
+    res.def_readonly("musculotendon_work_J", VO2SIM_FIELD(KneeExtensionTask::Result, musculotendonWork_J))
+        .def_readonly("ergometer_load_W", VO2SIM_FIELD(KneeExtensionTask::Result, ergometerLoad_W))
+        .def_readonly("ergometer_mean_power_W", VO2SIM_FIELD(KneeExtensionTask::Result, ergometerMeanPower_W));
+    defSeries(res, "cycle_musculotendon_work_J", VO2SIM_FIELD(KneeExtensionTask::Result, cycleMusculotendonWork_J));
+    defSeries(res, "cycle_mechanical_energy_change_J", VO2SIM_FIELD(KneeExtensionTask::Result, cycleMechanicalEnergyChange_J));
+    defSeries(res, "cycle_ergometer_work_J", VO2SIM_FIELD(KneeExtensionTask::Result, cycleErgometerWork_J));
     res.def_property_readonly("per_muscle", [](const py::object& self) {
         const Result& r = self.cast<const Result&>();
         py::dict d;
