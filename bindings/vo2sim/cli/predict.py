@@ -79,12 +79,13 @@ def cmd_predict(a):
     spec = with_ergometer_constant(_task_spec(model, a.energetics), a.ergometer_constant)
     doc = predict(s, out, resume=a.resume, scheduler=a.scheduler, spec=spec,
                   log=sys.stderr if not a.quiet else open(os.devnull, "w"), task_file=task, **worker_timeout(a))
+    from ..evaluate import task_for_spec  # the run's task, the one predict simulated with
     if not a.no_report:  # the pipeline returns, the command writes
         from ..reports.report import write_report
-        write_report(doc, out, spec.build_task())
+        write_report(doc, out, task_for_spec(spec))
     if not a.no_opensim_files:
         from ..reports.opensim_files import write_opensim_files
-        write_opensim_files(doc, out, spec.build_task())
+        write_opensim_files(doc, out, task_for_spec(spec))
     summary = [{k: l[k] for k in ("load_W", "metabolic_rate_W", "vo2_pulmonary_rise_L_min", "vo2_knee_extensors_L_min",
                                   "acceptable")} for l in doc["loads"]]
     if a.json:

@@ -12,7 +12,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from .. import _core
-from ..evaluate import DEFAULT_WORKER_TIMEOUT_S, ClusterLostError, TaskSpec, make_evaluator
+from ..evaluate import DEFAULT_WORKER_TIMEOUT_S, ClusterLostError, TaskSpec, make_evaluator, task_for_spec
 from ..files import read_document, record_settings, write_json_atomically
 from ..optimize import GenerationRecord
 from ..progress import Progress
@@ -43,7 +43,7 @@ def predict(settings: PredictSettings, out_dir: str, *, resume: bool = False, sc
     want of room ends it with RunWriteError. Either way a resume continues it. `task_file`: the
     task file the run's model and loads came from (vo2sim.taskfile), named in the results."""
     settings.validate()
-    task = spec.build_task()
+    task = task_for_spec(spec)  # the one the local evaluator and the caller use too
     quadriceps_indices(task)  # a model without the quadriceps is refused before anything is written
     # Before anything is written: a bad scheduler leaves no files.
     evaluate = make_evaluator(scheduler, spec, worker_timeout_s=worker_timeout_s)
