@@ -16,6 +16,7 @@ from typing import Optional, Tuple
 
 from . import _core, inputs, jsonfile
 from .study import ERROR_LIMIT_DEG2S
+from .task import QUADRICEPS
 
 __all__ = ["TaskFile", "BUILTIN_TASKS_DIR", "DEFAULT_TASK", "builtin_task_names", "read_task", "task_path"]
 
@@ -23,8 +24,6 @@ __all__ = ["TaskFile", "BUILTIN_TASKS_DIR", "DEFAULT_TASK", "builtin_task_names"
 BUILTIN_TASKS_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models", "tasks")
 #: The study's task (Tsianos & MacFadden 2016), vo2sim's default.
 DEFAULT_TASK = "tsianos2016_knee_extension"
-#: The muscles the compiled engine's quadriceps layout holds (KneeExtensionTask::getQuadricepsCodes).
-_ENGINE_SEARCHED_FIRST = tuple(_core.KneeExtensionTask.quadriceps_codes)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,13 +86,13 @@ def read_task(name_or_path: str) -> TaskFile:
     if doc["coordinate"] not in free:
         _fail(path, "coordinate", doc["coordinate"],
               f"fixed in the model; the compiled engine moves the model's free coordinate ({', '.join(free)})")
-    searched = tuple(doc.get("searched_first", _ENGINE_SEARCHED_FIRST))
+    searched = tuple(doc.get("searched_first", QUADRICEPS))
     unknown = [m for m in searched if m not in knee_model.muscle_codes]
     if unknown:
         _fail(path, "searched_first", unknown[0], f"not a muscle of the model ({' '.join(knee_model.muscle_codes)})")
-    if searched != _ENGINE_SEARCHED_FIRST:
+    if searched != QUADRICEPS:
         _fail(path, "searched_first", list(searched),
-              f"the compiled engine searches the quadriceps first ({', '.join(_ENGINE_SEARCHED_FIRST)}) only")
+              f"the compiled engine searches the quadriceps first ({', '.join(QUADRICEPS)}) only")
     limit = float(doc.get("acceptable_movement_error_deg2s", ERROR_LIMIT_DEG2S))
     if limit != ERROR_LIMIT_DEG2S:
         _fail(path, "acceptable_movement_error_deg2s", limit,
