@@ -339,7 +339,11 @@ void bindTask(py::module_& m) {
              py::arg("num_parameters"),
              "the layout of a set of num_parameters values (all muscles' or the quadriceps'); InvalidParameterError "
              "naming both sizes otherwise")
-        .def("pulse_layout", &KneeExtensionTask::getPulseLayout, py::arg("quadriceps_only") = false,
+        .def_static("pulse_layout_of_model", py::overload_cast<const KneeModel&, bool>(&KneeExtensionTask::getPulseLayout),
+                    py::arg("model"), py::arg("quadriceps_only") = false,
+                    "a model's layout as a task on it has it, without building the task")
+        .def("pulse_layout", py::overload_cast<bool>(&KneeExtensionTask::getPulseLayout, py::const_),
+             py::arg("quadriceps_only") = false,
              "the parameter layout of all the model's muscles, or of the quadriceps alone")
         .def_property_readonly_static("quadriceps_codes", [](const py::object&) {
             return py::tuple(py::cast(KneeExtensionTask::getQuadricepsCodes()));

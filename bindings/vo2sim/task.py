@@ -70,7 +70,7 @@ def make_settings(**settings) -> KneeTaskSettings:
 def study_parameter_count(quadriceps_only: bool = False) -> int:
     """The free parameters of the study's search on the built-in leg, its pulse layout's size:
     3 per muscle (39), or the quadriceps' alone (12)."""
-    return KneeTask().pulse_layout(quadriceps_only).num_parameters
+    return _core.KneeExtensionTask.pulse_layout_of_model(_core.KneeModel.default(), quadriceps_only).num_parameters
 
 
 def summary(result: TaskResult, include_series: bool = True) -> dict:

@@ -343,6 +343,10 @@ def test_a_sets_size_gives_its_layout_and_the_study_counts_come_from_the_built_i
     assert np.array_equal(task.full_parameters(full), full)
     with pytest.raises(vo2sim.InvalidParameterError, match=r"= 38: must be 39 .* or 12 \(quadriceps VL VI VM RF only\)"):
         task.full_parameters(np.zeros(38))
+    for q in (False, True):  # the layout of a model, without a task, is the task's
+        a, b = _core.KneeExtensionTask.pulse_layout_of_model(task.model, q), task.pulse_layout(q)
+        assert (a.muscle_codes, a.muscle_indices, a.num_parameters, a.period_s) == \
+            (b.muscle_codes, b.muscle_indices, b.num_parameters, b.period_s)
 
 
 def test_settings_travel_by_value_and_a_batch_takes_them_whole(task):

@@ -277,6 +277,8 @@ public:
     /// The parameter layout of all the model's muscles (3 x getNumMuscles() values), or with
     /// `quadricepsOnly` of the quadriceps alone (12, in getQuadricepsCodes() order).
     PulseParameterLayout getPulseLayout(bool quadricepsOnly = false) const;
+    /// The same layout for a model, without building a task on it (for sizes needed at start-up).
+    static PulseParameterLayout getPulseLayout(const KneeModel& model, bool quadricepsOnly);
     /// The layout of a set of `numParameters` values: all the model's muscles' or the
     /// quadriceps' (the full one where both have the size); throws InvalidParameter (from
     /// `where`, naming `what`) for any other count.

@@ -75,11 +75,25 @@ std::vector<int> KneeExtensionTask::getQuadricepsIndices() const {
     for (const auto& code : getQuadricepsCodes()) q.push_back(m_pool->model.getMuscleIndex(code));
     return q;
 }
+PulseParameterLayout KneeExtensionTask::getPulseLayout(const KneeModel& model, bool quadricepsOnly) {
+    const auto& muscles = model.getMuscles();
+    const int n = int(muscles.size());
+    const double T = model.getTask().period_s;
+    if (quadricepsOnly) {
+        std::vector<int> q;
+        for (const auto& code : getQuadricepsCodes()) q.push_back(model.getMuscleIndex(code));
+        return PulseParameterLayout(getQuadricepsCodes(), q, n, T);
+    }
+    std::vector<std::string> codes;
+    std::vector<int> all;
+    for (int j = 0; j < n; ++j) {
+        codes.push_back(muscles[std::size_t(j)].code);
+        all.push_back(j);
+    }
+    return PulseParameterLayout(codes, all, n, T);
+}
 PulseParameterLayout KneeExtensionTask::getPulseLayout(bool quadricepsOnly) const {
-    if (quadricepsOnly) return PulseParameterLayout(getQuadricepsCodes(), getQuadricepsIndices(), getNumMuscles(), getPeriod());
-    std::vector<int> all(static_cast<std::size_t>(getNumMuscles()));
-    for (int j = 0; j < getNumMuscles(); ++j) all[std::size_t(j)] = j;
-    return PulseParameterLayout(getMuscleCodes(), all, getNumMuscles(), getPeriod());
+    return getPulseLayout(m_pool->model, quadricepsOnly);
 }
 namespace {
 // The sizes a set may have, in words: "39 (amplitude, ...) or 12 (quadriceps VL VI VM RF only)".
